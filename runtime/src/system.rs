@@ -1,0 +1,57 @@
+//! The interface between a model and an integrator.
+
+/// A first-order ODE system x' = f(t, x) of fixed dimension `N`.
+///
+/// Generated models implement it; so can hand-written systems (the stiff test
+/// problems are written this way). All buffers are caller-owned fixed-size
+/// arrays, so nothing here allocates.
+pub trait System<const N: usize> {
+    /// Writes f(t, x) into `dx`.
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
+
+    /// Writes the Jacobian ∂f/∂x into `jac`, dense and row-major:
+    /// `jac[i][j] = ∂f_i/∂x_j`. Every entry must be written (zeros included).
+    fn jacobian(&self, t: f64, x: &[f64; N], jac: &mut [[f64; N]; N]);
+
+    /// Writes the explicit time derivative ∂f/∂t into `ft`.
+    ///
+    /// Rosenbrock methods need it for non-autonomous systems (pressure ramps);
+    /// the default is an autonomous system, ∂f/∂t = 0.
+    fn dfdt(&self, t: f64, x: &[f64; N], ft: &mut [f64; N]) {
+        let _ = (t, x);
+        *ft = [0.0; N];
+    }
+
+    /// Times in the future at which f has a kink (for example a corner of a
+    /// piecewise-linear pressure command): the first such time strictly after
+    /// `t`, if any. Integrators end a step exactly there instead of stepping
+    /// across it.
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let _ = t;
+        None
+    }
+}
+
+/// `M` input signals u(t) of a model, with their time derivatives.
+///
+/// Generated models are generic over their inputs, so a test can pass
+/// constants, a scenario a set of piecewise-linear profiles, and a controller
+/// anything that it updates between control periods.
+pub trait InputSignals<const M: usize> {
+    /// Writes u(t) into `u` and du/dt (right derivative at a kink) into `du_dt`.
+    fn eval(&self, t: f64, u: &mut [f64; M], du_dt: &mut [f64; M]);
+
+    /// The first kink of any signal strictly after `t`, if any.
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let _ = t;
+        None
+    }
+}
+
+/// Constant inputs: u(t) = the array, du/dt = 0.
+impl<const M: usize> InputSignals<M> for [f64; M] {
+    fn eval(&self, _t: f64, u: &mut [f64; M], du_dt: &mut [f64; M]) {
+        *u = *self;
+        *du_dt = [0.0; M];
+    }
+}
