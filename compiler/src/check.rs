@@ -1,0 +1,1 @@
+//! Checker (stub; being written).

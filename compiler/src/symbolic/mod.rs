@@ -1,0 +1,1 @@
+//! Symbolic core (stub; being written).

@@ -1,0 +1,290 @@
+//! The resolved model: names replaced by indices, defaults filled in, and the
+//! member/element graph on `petgraph`.
+//!
+//! This is what every later stage reads — kinematics and statics
+//! ([`crate::analysis`]), equation assembly ([`crate::equations`]) and code
+//! generation. It is built by [`crate::check`] from a parsed [`crate::ast::Model`]
+//! only when the declaration has no errors, so every index in here is valid.
+
+use crate::ast::{GearSetKind, MemberRole};
+use petgraph::graph::{NodeIndex, UnGraph};
+use proc_macro2::Span;
+
+/// Index into [`Topology::members`].
+pub type MemberId = usize;
+
+/// A rotating member: one speed state and one balance J·ω̇ = ΣT.
+#[derive(Clone, Debug)]
+pub struct MemberData {
+    /// Name without raw prefix (`in`, `b2`, …).
+    pub name: String,
+    /// Input, output or internal.
+    pub role: MemberRole,
+    /// Inertia J, kg·m².
+    pub inertia: f64,
+    /// Doc comments.
+    pub docs: Vec<String>,
+    /// Where it was declared.
+    pub span: Span,
+}
+
+/// A gear set as a three-element differential mechanism with a compliant
+/// element (eq. (1)).
+#[derive(Clone, Debug)]
+pub struct GearSetData {
+    /// Name (`EG1`).
+    pub name: String,
+    /// Simple or double-pinion.
+    pub kind: GearSetKind,
+    /// The members carrying sun (a), carrier (b) and ring (c), in that order.
+    pub ports: [MemberId; 3],
+    /// Sun and ring tooth counts.
+    pub teeth: (u32, u32),
+    /// k = z_ring / z_sun.
+    pub k: f64,
+    /// Stiffness of the compliant element, N·m/rad.
+    pub stiffness: f64,
+    /// Damping of the compliant element, N·m·s/rad.
+    pub damping: f64,
+    /// Doc comments.
+    pub docs: Vec<String>,
+    /// Where it was declared.
+    pub span: Span,
+}
+
+impl GearSetData {
+    /// Coefficients n of the speed discrepancy Δω = n · (ω_a, ω_b, ω_c),
+    /// normalised so that the compliant element's coefficient is −1.
+    ///
+    /// Simple set (eq. (1), carrier compliant): Δω = (ω_a + k·ω_c)/(k+1) − ω_b.
+    /// Double-pinion set (ring compliant): Δω = (ω_a + (k−1)·ω_b)/k − ω_c,
+    /// from the Willis relation (ω_a − ω_b)/(ω_c − ω_b) = +k.
+    ///
+    /// The set's torques on its members are T_port = −n_port · T_comp, with
+    /// T_comp = c·∫Δω dt + d·Δω; for the simple set this is the paper's
+    /// T_a = −T_b/(k+1), T_c = −T_b·k/(k+1). The set's net power
+    /// ΣT·ω = −T_comp·Δω is what its spring stores and its damper dissipates.
+    pub fn discrepancy_coefficients(&self) -> [f64; 3] {
+        let k = self.k;
+        match self.kind {
+            GearSetKind::Simple => [1.0 / (k + 1.0), -1.0, k / (k + 1.0)],
+            GearSetKind::DoublePinion => [1.0 / k, (k - 1.0) / k, -1.0],
+        }
+    }
+
+    /// Which port (0 = sun, 1 = carrier, 2 = ring) carries the compliance.
+    pub fn compliant_port(&self) -> usize {
+        match self.kind {
+            GearSetKind::Simple => 1,
+            GearSetKind::DoublePinion => 2,
+        }
+    }
+}
+
+/// A friction material: steady friction curve and LuGre stiffness.
+#[derive(Clone, Debug)]
+pub struct FrictionData {
+    /// Name.
+    pub name: String,
+    /// (|ω_slip| rad/s, μ_fs) points, strictly increasing slip.
+    pub curve: Vec<(f64, f64)>,
+    /// σ0, 1/rad.
+    pub sigma0: f64,
+}
+
+/// A clutch or brake (LuGre link with booster).
+#[derive(Clone, Debug)]
+pub struct ShiftData {
+    /// Name (`FC1`).
+    pub name: String,
+    /// Slip reference member; `None` is the housing (a brake).
+    pub from: Option<MemberId>,
+    /// The member the torque acts on positively.
+    pub to: MemberId,
+    /// Index into [`Topology::frictions`].
+    pub friction: usize,
+    /// Friction faces n_f.
+    pub plates: f64,
+    /// Effective radius R_f, m.
+    pub radius: f64,
+    /// Piston area A_p, m².
+    pub piston: f64,
+    /// Return-spring force F_spr, N.
+    pub spring: f64,
+    /// Pressure lag time constant τ, s.
+    pub valve_lag: f64,
+    /// Maximum control pressure, Pa.
+    pub max_pressure: f64,
+    /// LuGre damping σ1, s/rad.
+    pub sigma1: f64,
+    /// Doc comments.
+    pub docs: Vec<String>,
+    /// Where it was declared.
+    pub span: Span,
+}
+
+impl ShiftData {
+    /// Whether this element is a brake (acts against the housing).
+    pub fn is_brake(&self) -> bool {
+        self.from.is_none()
+    }
+}
+
+/// The engine: full-load torque over speed, scaled by throttle.
+#[derive(Clone, Debug)]
+pub struct EngineData {
+    /// The driven (input) member.
+    pub member: MemberId,
+    /// (ω in rad/s, T in N·m), strictly increasing ω (converted from rpm).
+    pub curve: Vec<(f64, f64)>,
+    /// Doc comments.
+    pub docs: Vec<String>,
+}
+
+/// A viscous load −d·ω on a member.
+#[derive(Clone, Debug)]
+pub struct LoadData {
+    /// Name.
+    pub name: String,
+    /// The braked member.
+    pub member: MemberId,
+    /// d, N·m·s/rad.
+    pub viscous: f64,
+}
+
+/// A compliant shaft with final drive from a member to a wheel.
+#[derive(Clone, Debug)]
+pub struct ShaftData {
+    /// Name (`shaft_1`).
+    pub name: String,
+    /// Driving member.
+    pub from: MemberId,
+    /// Index into [`Topology::wheels`].
+    pub to: usize,
+    /// c_s, N·m/rad.
+    pub stiffness: f64,
+    /// d_s, N·m·s/rad.
+    pub damping: f64,
+    /// Final-drive ratio u0.
+    pub ratio: f64,
+}
+
+/// The wheels of one axle.
+#[derive(Clone, Debug)]
+pub struct WheelData {
+    /// Name.
+    pub name: String,
+    /// J_w, kg·m².
+    pub inertia: f64,
+    /// r, m.
+    pub radius: f64,
+    /// f_roll.
+    pub rolling: f64,
+    /// Magic-formula B, C, D, E and the slip regularisation speed v_min.
+    pub tire: [f64; 5],
+}
+
+/// The vehicle body.
+#[derive(Clone, Debug)]
+pub struct VehicleData {
+    /// Name.
+    pub name: String,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Wheelbase L, m.
+    pub wheelbase: f64,
+    /// CG behind the front axle a, m.
+    pub cg_to_front: f64,
+    /// CG height h, m.
+    pub cg_height: f64,
+    /// ½·ρ·c_w·A, kg/m.
+    pub drag: f64,
+    /// Front wheel index.
+    pub front: usize,
+    /// Rear wheel index.
+    pub rear: usize,
+}
+
+/// A gear of the shift matrix.
+#[derive(Clone, Debug)]
+pub struct GearData {
+    /// Gear name (`R`, `1`, …).
+    pub name: String,
+    /// Indices into [`Topology::shift_elements`].
+    pub elements: Vec<usize>,
+    /// Where it was declared.
+    pub span: Span,
+}
+
+/// A node of the member/element graph.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Node {
+    /// The housing (ground), ω = 0.
+    Housing,
+    /// A member.
+    Member(MemberId),
+    /// A gear set.
+    GearSet(usize),
+    /// A clutch or brake.
+    Shift(usize),
+}
+
+/// An edge: which port of an element touches which member.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Edge {
+    /// Gear-set port 0 = sun, 1 = carrier, 2 = ring.
+    Port(usize),
+    /// Shift element's `from` side.
+    From,
+    /// Shift element's `to` side.
+    To,
+}
+
+/// The whole resolved model.
+#[derive(Clone, Debug)]
+pub struct Topology {
+    /// Model name.
+    pub name: String,
+    /// Doc comments of the model.
+    pub docs: Vec<String>,
+    /// Members in declaration order.
+    pub members: Vec<MemberData>,
+    /// The input member.
+    pub input: MemberId,
+    /// The output members.
+    pub outputs: Vec<MemberId>,
+    /// Gear sets.
+    pub gearsets: Vec<GearSetData>,
+    /// Friction materials.
+    pub frictions: Vec<FrictionData>,
+    /// Clutches and brakes.
+    pub shift_elements: Vec<ShiftData>,
+    /// The engine, if any.
+    pub engine: Option<EngineData>,
+    /// Viscous loads.
+    pub loads: Vec<LoadData>,
+    /// Shafts.
+    pub shafts: Vec<ShaftData>,
+    /// Wheels.
+    pub wheels: Vec<WheelData>,
+    /// The vehicle, if any.
+    pub vehicle: Option<VehicleData>,
+    /// The shift matrix (empty if none was declared).
+    pub gears: Vec<GearData>,
+    /// Members, gear sets and shift elements as nodes; ports as edges.
+    pub graph: UnGraph<Node, Edge>,
+    /// The graph node of each member.
+    pub member_nodes: Vec<NodeIndex>,
+}
+
+impl Topology {
+    /// Index of the member called `name`.
+    pub fn member(&self, name: &str) -> Option<MemberId> {
+        self.members.iter().position(|m| m.name == name)
+    }
+
+    /// Index of the shift element called `name`.
+    pub fn shift_element(&self, name: &str) -> Option<usize> {
+        self.shift_elements.iter().position(|s| s.name == name)
+    }
+}
