@@ -8,12 +8,69 @@
 //! * [`InputSignals`] — time-varying inputs (clutch pressure commands,
 //!   throttle) that generated models read; their time derivatives feed the
 //!   non-autonomous Rosenbrock term.
+//! * [`Integrator`] — Rosenbrock integrators ([`Method::Rodas4`],
+//!   [`Method::Rodas5P`], [`Method::Ros34Pw2`]; coefficients in [`tableau`])
+//!   with the step-size control of Hairer's `rodas.f` ([`Controller::Hairer`])
+//!   or a PI controller, dense output, breakpoints, control callbacks and a
+//!   fixed-step mode. All work space lives in the integrator: no heap.
 //! * [`math`] — the float functions generated code may call (a `libm` shim:
 //!   `core` has no `sqrt`, `exp`, …) plus smooth table interpolation.
+//!
+//! # Integrating
+//!
+//! ```
+//! use orrery_runtime::{Integrator, Method, Options, SampleEvery, System};
+//!
+//! /// y' = -50 (y - cos t), a mildly stiff scalar problem.
+//! struct Relax;
+//! impl System<1> for Relax {
+//!     fn rhs(&self, t: f64, x: &[f64; 1], dx: &mut [f64; 1]) {
+//!         dx[0] = -50.0 * (x[0] - orrery_runtime::math::cos(t));
+//!     }
+//!     fn jacobian(&self, _t: f64, _x: &[f64; 1], jac: &mut [[f64; 1]; 1]) {
+//!         jac[0][0] = -50.0;
+//!     }
+//!     fn dfdt(&self, t: f64, _x: &[f64; 1], ft: &mut [f64; 1]) {
+//!         ft[0] = -50.0 * orrery_runtime::math::sin(t);
+//!     }
+//! }
+//!
+//! let opts = Options::new(Method::Rodas4).with_tol(1e-8, 1e-8);
+//! let mut integ = Integrator::new(opts)?;
+//! let mut x = [0.0];
+//! let mut last = 0.0;
+//! // Samples every 0.1 from the dense output (no extra steps).
+//! let mut samples = SampleEvery::new(0.1, |_t: f64, x: &[f64; 1]| last = x[0]);
+//! let stats = integ.integrate(&mut Relax, 0.0, &mut x, 2.0, &mut samples)?;
+//! assert!(stats.accepted > 0 && stats.f_evals > 0);
+//! assert!((x[0] - last).abs() < 1e-12);
+//! # Ok::<(), orrery_runtime::Error>(())
+//! ```
+//!
+//! Observers ([`Observer`]) request samples (every dt: [`SampleEvery`], at
+//! given times: [`SampleAt`]), control callbacks with `&mut` access to the
+//! system at a fixed period ([`ControlEvery`]) and extra stops ([`Tstops`]);
+//! implement the trait directly to combine them. Steps end exactly on
+//! every [`System::next_breakpoint`], stop and control time.
+//!
+//! For hardware-in-the-loop use, [`Options::fixed`] integrates with uniform
+//! steps without error control, and [`Integrator::step_fixed`] does a single
+//! step. Failures are [`Error`]s (with t and the state index), never panics;
+//! the counters are returned as [`Stats`].
 #![no_std]
 #![forbid(unsafe_code)]
 
+mod error;
+mod integrator;
+mod linalg;
 pub mod math;
+mod observer;
+mod options;
 mod system;
+pub mod tableau;
 
+pub use error::{Error, Quantity};
+pub use integrator::{Integrator, Stats};
+pub use observer::{ControlEvery, Observer, SampleAt, SampleEvery, Tstops};
+pub use options::{Controller, Method, Options, Tolerance};
 pub use system::{InputSignals, System};
