@@ -19,7 +19,9 @@ fn global_error(method: Method, n: usize, drop_dfdt: bool) -> f64 {
     let mut integ = Integrator::new(Options::fixed(method, T_END / n as f64)).unwrap();
     let mut sys = Manufactured { drop_dfdt };
     let mut x = Manufactured::exact(0.0);
-    let stats = integ.integrate(&mut sys, 0.0, &mut x, T_END, &mut ()).unwrap();
+    let stats = integ
+        .integrate(&mut sys, 0.0, &mut x, T_END, &mut ())
+        .unwrap();
     assert_eq!(stats.accepted, n);
     assert_eq!(stats.rejected, 0);
     max_err(&x, T_END)
@@ -27,7 +29,10 @@ fn global_error(method: Method, n: usize, drop_dfdt: bool) -> f64 {
 
 /// The observed order log2(e(n)/e(2n)).
 fn order(method: Method, n: usize, drop_dfdt: bool) -> f64 {
-    let (e1, e2) = (global_error(method, n, drop_dfdt), global_error(method, 2 * n, drop_dfdt));
+    let (e1, e2) = (
+        global_error(method, n, drop_dfdt),
+        global_error(method, 2 * n, drop_dfdt),
+    );
     let p = (e1 / e2).log2();
     println!("{method:?} (dfdt dropped: {drop_dfdt}) n={n}: {e1:.3e} -> {e2:.3e}, order {p:.3}");
     p
@@ -85,7 +90,13 @@ fn dense_error(method: Method, n: usize) -> f64 {
         count += 1;
     });
     let stats = integ
-        .integrate(&mut Manufactured { drop_dfdt: false }, 0.0, &mut x, T_END, &mut sink)
+        .integrate(
+            &mut Manufactured { drop_dfdt: false },
+            0.0,
+            &mut x,
+            T_END,
+            &mut sink,
+        )
         .unwrap();
     assert_eq!(count, times.len());
     assert_eq!(stats.accepted, n, "sampling adds no steps");
@@ -98,7 +109,11 @@ fn dense_error(method: Method, n: usize) -> f64 {
 /// (q = 3), 5 for Rodas5P (q = 4), 3 for ROS34PW2 (Hermite, q = 3).
 #[test]
 fn dense_output_error_has_the_expected_order() {
-    for (method, expected) in [(Method::Rodas4, 4.0), (Method::Rodas5P, 5.0), (Method::Ros34Pw2, 3.0)] {
+    for (method, expected) in [
+        (Method::Rodas4, 4.0),
+        (Method::Rodas5P, 5.0),
+        (Method::Ros34Pw2, 3.0),
+    ] {
         let (e1, e2) = (dense_error(method, 128), dense_error(method, 256));
         let p = (e1 / e2).log2();
         println!("{method:?} dense output: {e1:.3e} -> {e2:.3e}, order {p:.3}");
