@@ -1,0 +1,93 @@
+//! Static torques of a gear: the member balances of system (2) with J·ω̇ = 0.
+//!
+//! With every member at steady speed, each balance of system (2) reads
+//! 0 = T_in + Σ T_port + Σ ±T_FC − T_load. A gear set exerts
+//! T_port = −n_port·λ on its members (λ = torque of its compliant element,
+//! n from eq. (1)); an engaged clutch exerts +T on `to` and −T on `from`.
+//! Both are −(constraint row)ᵀ × (torque), so with the constraint matrix A of
+//! [`kinematics`](super::kinematics) and a unit input torque the balances are
+//!
+//! ```text
+//! Aᵀ·μ + T_load·e_out = e_in,     μ = (λ_1 … λ_sets, T_FC …)
+//! ```
+//!
+//! Idle elements carry no torque and are left out of μ, so a gear with one
+//! degree of freedom has exactly one solution (the system is square, or
+//! over-determined and consistent).
+
+use super::kinematics::{constraint_rows, kinematics, sanitize};
+use super::linalg;
+use crate::topology::Topology;
+use nalgebra::{DMatrix, DVector};
+
+/// Static equilibrium of a gear per unit input torque.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Statics {
+    /// (engaged shift element index, torque T per unit input torque) in the
+    /// order engaged; T acts +T on the element's `to` member and −T on its
+    /// `from` member. Idle elements are listed with 0.
+    pub shift_torques: Vec<(usize, f64)>,
+    /// [T_a, T_b, T_c] each gear set exerts on its sun, carrier and ring
+    /// members.
+    pub gearset_torques: Vec<[f64; 3]>,
+    /// The load torque the (first) output must be braked with; equals the
+    /// ratio for the lossless model.
+    pub output_torque: f64,
+    /// Member speeds with ω_in = 1 (from the kinematics).
+    pub speeds: Vec<f64>,
+}
+
+/// Static equilibrium with the shift elements `engaged`, unit input torque on
+/// the input member and the load on the first output; `None` unless the gear
+/// has one degree of freedom, the input and output turn, and the equilibrium
+/// is unique (it is not when gear sets duplicate each other's constraints).
+pub fn statics(topo: &Topology, engaged: &[usize]) -> Option<Statics> {
+    let engaged = sanitize(topo, engaged);
+    let kin = kinematics(topo, &engaged);
+    if kin.dof != 1 || kin.ratio.is_none() {
+        return None;
+    }
+    let speeds = kin.speeds?;
+    let n = topo.members.len();
+    let output = *topo.outputs.first()?;
+    let carrying: Vec<usize> = engaged
+        .iter()
+        .copied()
+        .filter(|e| !kin.idle.contains(e))
+        .collect();
+    let rows = constraint_rows(topo, &carrying);
+    let unknowns = rows.len() + 1;
+    let mut a = DMatrix::zeros(n, unknowns);
+    for (j, row) in rows.iter().enumerate() {
+        for (i, &x) in row.iter().enumerate() {
+            a[(i, j)] = x;
+        }
+    }
+    a[(output, unknowns - 1)] = 1.0;
+    let b = DVector::from_fn(n, |i, _| if i == topo.input { 1.0 } else { 0.0 });
+    let x = linalg::solve_unique(&a, &b)?;
+
+    let sets = topo.gearsets.len();
+    let gearset_torques = topo
+        .gearsets
+        .iter()
+        .enumerate()
+        .map(|(g, set)| set.discrepancy_coefficients().map(|c| -c * x[g]))
+        .collect();
+    let shift_torques = engaged
+        .iter()
+        .map(|&e| {
+            let t = carrying
+                .iter()
+                .position(|&c| c == e)
+                .map_or(0.0, |j| x[sets + j]);
+            (e, t)
+        })
+        .collect();
+    Some(Statics {
+        shift_torques,
+        gearset_torques,
+        output_torque: x[unknowns - 1],
+        speeds,
+    })
+}
