@@ -282,6 +282,11 @@ fn canonical(names: Vec<String>) -> Vec<String> {
 /// Power-flow analysis of a set of port powers: fractions of the input power,
 /// the flow graph (ports with |fraction| > `threshold`), its splits, merges
 /// and circulation loops (deduplicated, sorted).
+///
+/// The input power is minus the sum of the powers of the ports named
+/// [`ENGINE`]; without one, every fraction is 0 and the graph has no edges.
+/// Ports on unknown members are listed in `branches` but left out of the
+/// graph.
 pub fn power_flow(topo: &Topology, ports: &[PortPower], threshold: f64) -> PowerFlow {
     let input_power: f64 = -ports
         .iter()
