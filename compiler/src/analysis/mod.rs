@@ -1,13 +1,13 @@
 //! Analysis of a resolved [`Topology`](crate::topology::Topology): what the
 //! shift matrix does before anything is simulated.
 //!
-//! - [`kinematics`]: the rigid form of eq. (1) (Δω = 0 in every gear set) and
+//! - [`kinematics`](mod@kinematics): the rigid form of eq. (1) (Δω = 0 in every gear set) and
 //!   the engaged clutches as constraints on the member speeds of system (2):
 //!   degrees of freedom, speeds, ratios, idle elements, and the checker's
 //!   degree-of-freedom errors ([`gear_diagnostics`]);
-//! - [`statics`]: system (2) at steady speed (J·ω̇ = 0), the torque of every
+//! - [`statics`](mod@statics): system (2) at steady speed (J·ω̇ = 0), the torque of every
 //!   gear-set element and shift element per unit input torque;
-//! - [`powerflow`]: port powers, and the power-flow graph with its splits,
+//! - [`powerflow`](mod@powerflow): port powers, and the power-flow graph with its splits,
 //!   merges and circulation loops (the paper's Fig. 4).
 //!
 //! Sign conventions are DESIGN.md's: a clutch `from X to Y` exerts +T on Y and

@@ -5,7 +5,7 @@
 //! T_port = −n_port·λ on its members (λ = torque of its compliant element,
 //! n from eq. (1)); an engaged clutch exerts +T on `to` and −T on `from`.
 //! Both are −(constraint row)ᵀ × (torque), so with the constraint matrix A of
-//! [`kinematics`](super::kinematics) and a unit input torque the balances are
+//! [`kinematics`](mod@super::kinematics) and a unit input torque the balances are
 //!
 //! ```text
 //! Aᵀ·μ + T_load·e_out = e_in,     μ = (λ_1 … λ_sets, T_FC …)
