@@ -138,16 +138,16 @@ pub fn pchip_slopes(xs: &[f64], ys: &[f64], slopes: &mut [f64]) {
         slopes[1] = delta(0);
         return;
     }
-    for i in 1..n - 1 {
+    for (i, slope) in slopes.iter_mut().enumerate().take(n - 1).skip(1) {
         let (d0, d1) = (delta(i - 1), delta(i));
-        if d0 * d1 <= 0.0 {
-            slopes[i] = 0.0;
+        *slope = if d0 * d1 <= 0.0 {
+            0.0
         } else {
             let (h0, h1) = (h(i - 1), h(i));
             let w1 = 2.0 * h1 + h0;
             let w2 = h1 + 2.0 * h0;
-            slopes[i] = (w1 + w2) / (w1 / d0 + w2 / d1);
-        }
+            (w1 + w2) / (w1 / d0 + w2 / d1)
+        };
     }
     let end = |h0: f64, h1: f64, d0: f64, d1: f64| {
         let s = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
