@@ -435,7 +435,7 @@ impl<const N: usize> Integrator<N> {
     /// Whether h is below the floor at t.
     #[inline]
     fn too_small(&self, t: f64, h: f64) -> bool {
-        !(h > 0.0) || 0.1 * abs(h) <= abs(t) * UROUND || h < self.opts.hmin
+        h.is_nan() || h <= 0.0 || 0.1 * abs(h) <= abs(t) * UROUND || h < self.opts.hmin
     }
 
     /// One segment [t, tb] of the adaptive mode: the control flow of

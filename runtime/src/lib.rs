@@ -59,6 +59,9 @@
 //! the counters are returned as [`Stats`].
 #![no_std]
 #![forbid(unsafe_code)]
+// The unit tests of `math` (whose code is shared with the compiler's
+// engineers and stays as it is) use a plain range comparison.
+#![cfg_attr(test, allow(clippy::manual_range_contains))]
 
 mod error;
 mod integrator;

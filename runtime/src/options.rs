@@ -261,7 +261,7 @@ impl<const N: usize> Options<N> {
             }
         }
         if let Some(hmax) = self.hmax {
-            if !(hmax > 0.0) {
+            if hmax.is_nan() || hmax <= 0.0 {
                 return bad("Options::hmax", hmax, "must be > 0");
             }
         }

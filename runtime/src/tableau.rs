@@ -22,6 +22,10 @@
 //! kᵣ = Σⱼ hᵣⱼ uⱼ (the methods' own continuous extensions) or with the cubic
 //! Hermite interpolant through y₀, y₁, f(t, y₀), f(t + h, y₁).
 
+// The coefficients are written with the digits of their sources, some of
+// which carry more digits than an f64 holds.
+#![allow(clippy::excessive_precision)]
+
 /// Most stages of any method here (Rodas5P has 8).
 pub const MAX_STAGES: usize = 8;
 
@@ -401,6 +405,7 @@ pub const ROS34PW2: Tableau<4> = {
 };
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 

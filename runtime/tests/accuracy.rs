@@ -17,6 +17,7 @@ mod problems;
 use orrery_runtime::{Controller, Integrator, Method, Options, System};
 use problems::{Baseline, Hires, Pollu, Rober, Vdpol, mescd, rtol_of, scd};
 
+#[allow(clippy::too_many_arguments)]
 fn check<S: System<N>, const N: usize>(
     name: &str,
     mut sys: S,

@@ -4,6 +4,8 @@
 //! (`/work/shared/reference/stiff_problems.md`), plus a non-autonomous
 //! problem with a known exact solution.
 #![allow(dead_code)]
+// Reference digits as published; loops over components index several arrays.
+#![allow(clippy::excessive_precision, clippy::needless_range_loop)]
 
 use orrery_runtime::System;
 use orrery_runtime::math::{cos, sin};
@@ -39,6 +41,7 @@ pub struct Baseline {
     pub nrejct: usize,
 }
 
+#[allow(clippy::too_many_arguments)]
 const fn b(
     m: u32,
     scd: f64,
