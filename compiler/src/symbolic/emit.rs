@@ -1,0 +1,371 @@
+//! Rust code for expressions, with common-subexpression elimination.
+//!
+//! The generated code is `no_std`: functions go through the runtime's math
+//! module (`math::sqrt(x)`, never `x.sqrt()`), tables through
+//! `math::pchip(&XS, &YS, &MS, x)`. It performs exactly the operations the
+//! interpreter ([`Tape`](super::Tape)) performs, in the same order:
+//!
+//! * sums left to right in stored order; a term `c·x` with c < 0 is written
+//!   `acc - |c| * x`, which rounds identically to `acc + (c * x)`;
+//! * products `c * f₁ * f₂ / (d₁ * d₂)`, with `-f₁ * f₂` for c = −1;
+//! * `powi(x, 2)` as `x * x`, `powi(x, 3)` as `x * x * x` (both exact
+//!   re-statements of the runtime's `powi`), `powi(x, −1)` as `1.0 / x`,
+//!   other exponents through `math::powi`.
+
+use super::{Expr, ExprGraph, Node, Symbol, TableId};
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::{HashMap, HashSet};
+
+/// How generated code refers to the things outside the expressions.
+pub trait Naming {
+    /// The place expression of a symbol: `x[3]`, `p.c_b_eg1`, `u[0]`, `t`,
+    /// or a local's ident.
+    fn symbol(&self, s: Symbol) -> TokenStream;
+    /// Paths of the `(xs, ys, slopes)` constants of a table.
+    fn table(&self, id: TableId) -> (TokenStream, TokenStream, TokenStream);
+    /// Path of the math module, e.g. `::orrery_runtime::math`.
+    fn math(&self) -> TokenStream;
+}
+
+/// One statement `target = value;`.
+#[derive(Clone, Debug)]
+pub struct Assignment {
+    /// The place assigned: `dx[3]`, `jac[2][5]`, `out.t_fc1`.
+    pub target: TokenStream,
+    /// The value.
+    pub value: Expr,
+}
+
+/// Statements `let tN = …;` for every non-trivial node used more than once
+/// (numbered in emission order from `t0`, each before its first use),
+/// followed by `target = value;` for each assignment, in order.
+pub fn emit_block(g: &ExprGraph, assignments: &[Assignment], naming: &dyn Naming) -> TokenStream {
+    emit_locals(g, &[], assignments, naming)
+}
+
+/// Like [`emit_block`], preceded by `let <ident> = <expr>;` for each named
+/// local, in the given order. A local's expression may reference earlier
+/// locals as [`Symbol::Local`] (which `naming` maps to their idents); CSE
+/// runs over the locals and the assignments together, and a node that is a
+/// local's whole definition is referred to by the local's ident afterwards.
+pub fn emit_locals(
+    g: &ExprGraph,
+    locals: &[(Ident, Expr)],
+    assignments: &[Assignment],
+    naming: &dyn Naming,
+) -> TokenStream {
+    let roots: Vec<Expr> = locals
+        .iter()
+        .map(|(_, e)| *e)
+        .chain(assignments.iter().map(|a| a.value))
+        .collect();
+    let taken: HashSet<String> = locals.iter().map(|(i, _)| i.to_string()).collect();
+    let clashes = |p: &str| {
+        taken.iter().any(|n| {
+            n.strip_prefix(p)
+                .is_some_and(|r| !r.is_empty() && r.bytes().all(|b| b.is_ascii_digit()))
+        })
+    };
+    let mut prefix = String::from("t");
+    while clashes(&prefix) {
+        prefix.push('_');
+    }
+    let mut em = Emitter::new(g, naming, prefix);
+    em.count_uses(&roots);
+    for (ident, e) in locals {
+        let (value, _) = if em.names.contains_key(e) || em.cheap(*e) {
+            em.emit(*e)
+        } else {
+            em.expand(*e)
+        };
+        em.stmts.extend(quote! { let #ident = #value; });
+        if !em.cheap(*e) {
+            em.names.entry(*e).or_insert_with(|| quote! { #ident });
+        }
+    }
+    for a in assignments {
+        let (value, _) = em.emit(a.value);
+        let target = &a.target;
+        em.stmts.extend(quote! { #target = #value; });
+    }
+    em.stmts
+}
+
+/// A single expression, without CSE (a shared subexpression is written out
+/// at each use).
+pub fn emit_expr(g: &ExprGraph, e: Expr, naming: &dyn Naming) -> TokenStream {
+    Emitter::new(g, naming, String::from("t")).emit(e).0
+}
+
+/// Binding strength of an emitted Rust expression.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Prec {
+    Sum,
+    Product,
+    Unary,
+    Atom,
+}
+
+fn wrap((ts, p): (TokenStream, Prec), min: Prec) -> TokenStream {
+    if p < min {
+        quote! { (#ts) }
+    } else {
+        ts
+    }
+}
+
+/// An `f64` literal that round-trips exactly (shortest digits, always with a
+/// decimal point or exponent).
+fn literal(v: f64) -> (TokenStream, Prec) {
+    if v.is_nan() {
+        (quote! { f64::NAN }, Prec::Atom)
+    } else if v == f64::INFINITY {
+        (quote! { f64::INFINITY }, Prec::Atom)
+    } else if v == f64::NEG_INFINITY {
+        (quote! { f64::NEG_INFINITY }, Prec::Atom)
+    } else if v.is_sign_negative() {
+        let t = literal(-v).0;
+        (quote! { -#t }, Prec::Unary)
+    } else {
+        let text = format!("{v:?}");
+        let lit: Literal = text.parse().unwrap_or_else(|_| Literal::f64_unsuffixed(v));
+        (quote! { #lit }, Prec::Atom)
+    }
+}
+
+fn int_literal(n: i64) -> TokenStream {
+    let lit = Literal::u64_unsuffixed(n.unsigned_abs());
+    if n < 0 {
+        quote! { -#lit }
+    } else {
+        quote! { #lit }
+    }
+}
+
+struct Emitter<'a> {
+    g: &'a ExprGraph,
+    naming: &'a dyn Naming,
+    math: TokenStream,
+    /// References per node in the emitted code (empty: no CSE).
+    uses: HashMap<Expr, u32>,
+    /// Nodes already bound to a name (temporaries and locals).
+    names: HashMap<Expr, TokenStream>,
+    stmts: TokenStream,
+    next: usize,
+    prefix: String,
+}
+
+impl<'a> Emitter<'a> {
+    fn new(g: &'a ExprGraph, naming: &'a dyn Naming, prefix: String) -> Self {
+        Emitter {
+            g,
+            naming,
+            math: naming.math(),
+            uses: HashMap::new(),
+            names: HashMap::new(),
+            stmts: TokenStream::new(),
+            next: 0,
+            prefix,
+        }
+    }
+
+    /// Nodes never worth a temporary: constants, symbols, `c·symbol`.
+    fn cheap(&self, e: Expr) -> bool {
+        match self.g.node(e) {
+            Node::Const(_) | Node::Symbol(_) => true,
+            Node::Mul(fs) => {
+                fs.len() == 2
+                    && self.g.as_const(fs[0]).is_some()
+                    && self.g.as_symbol(fs[1]).is_some()
+            }
+            _ => false,
+        }
+    }
+
+    /// Count how often each node is written in the emitted code if every node
+    /// is expanded once. A power written as repeated multiplication counts
+    /// its base that many times, so a compound base becomes a temporary.
+    fn count_uses(&mut self, roots: &[Expr]) {
+        let g = self.g;
+        let mut done: HashSet<Expr> = HashSet::new();
+        let mut stack: Vec<Expr> = Vec::new();
+        for &r in roots {
+            *self.uses.entry(r).or_default() += 1;
+            stack.push(r);
+        }
+        let mut refs: Vec<(Expr, u32)> = Vec::new();
+        while let Some(e) = stack.pop() {
+            if !done.insert(e) {
+                continue;
+            }
+            refs.clear();
+            let weight = |k: u32| if k == 2 || k == 3 { k } else { 1 };
+            match g.node(e) {
+                Node::Mul(fs) => {
+                    let p = g.mul_parts(fs);
+                    refs.extend(p.num.iter().map(|&f| (f, 1)));
+                    refs.extend(p.den.iter().map(|&(b, k)| (b, weight(k))));
+                }
+                Node::Powi(b, n) if *n > 0 => refs.push((*b, weight(n.unsigned_abs()))),
+                node => refs.extend(node.children().iter().map(|&c| (c, 1))),
+            }
+            for &(c, w) in &refs {
+                *self.uses.entry(c).or_default() += w;
+                if !done.contains(&c) {
+                    stack.push(c);
+                }
+            }
+        }
+    }
+
+    /// `e` as an operand: its name if bound, a new temporary if it is used
+    /// more than once, else written out.
+    fn emit(&mut self, e: Expr) -> (TokenStream, Prec) {
+        if let Some(name) = self.names.get(&e) {
+            return (name.clone(), Prec::Atom);
+        }
+        if self.uses.get(&e).is_some_and(|&n| n >= 2) && !self.cheap(e) {
+            let value = self.expand(e).0;
+            let id = format_ident!("{}{}", self.prefix, self.next);
+            self.next += 1;
+            self.stmts.extend(quote! { let #id = #value; });
+            let name = quote! { #id };
+            self.names.insert(e, name.clone());
+            return (name, Prec::Atom);
+        }
+        self.expand(e)
+    }
+
+    /// `e` written out (its operands through [`Emitter::emit`]).
+    fn expand(&mut self, e: Expr) -> (TokenStream, Prec) {
+        let g = self.g;
+        let math = self.math.clone();
+        match g.node(e) {
+            Node::Const(v) => literal(*v),
+            Node::Symbol(s) => (self.naming.symbol(*s), Prec::Atom),
+            Node::Add(ts) => self.sum(ts),
+            Node::Mul(fs) => self.product(fs, false),
+            Node::Powi(b, n) => self.power(*b, i64::from(*n)),
+            Node::Func(f, a) => {
+                let a = self.emit(*a).0;
+                let name = format_ident!("{}", f.name());
+                (quote! { #math::#name(#a) }, Prec::Atom)
+            }
+            Node::Min([a, b]) => {
+                let (a, b) = (self.emit(*a).0, self.emit(*b).0);
+                (quote! { #math::min(#a, #b) }, Prec::Atom)
+            }
+            Node::Max([a, b]) => {
+                let (a, b) = (self.emit(*a).0, self.emit(*b).0);
+                (quote! { #math::max(#a, #b) }, Prec::Atom)
+            }
+            Node::Table(t, x) => self.table(*t, *x, "pchip"),
+            Node::TableD1(t, x) => self.table(*t, *x, "pchip_d1"),
+            Node::TableD2(t, x) => self.table(*t, *x, "pchip_d2"),
+        }
+    }
+
+    fn table(&mut self, id: TableId, x: Expr, f: &str) -> (TokenStream, Prec) {
+        let x = self.emit(x).0;
+        let (xs, ys, ms) = self.naming.table(id);
+        let math = &self.math;
+        let f = format_ident!("{f}");
+        (quote! { #math::#f(&#xs, &#ys, &#ms, #x) }, Prec::Atom)
+    }
+
+    fn sum(&mut self, ts: &[Expr]) -> (TokenStream, Prec) {
+        let g = self.g;
+        let mut acc = self.emit(ts[0]).0;
+        for &t in &ts[1..] {
+            let negative = g.coefficient(t) < 0.0;
+            acc = match g.node(t) {
+                Node::Const(c) if negative => {
+                    let c = literal(-c).0;
+                    quote! { #acc - #c }
+                }
+                Node::Mul(fs) if negative && !self.names.contains_key(&t) && !self.is_temp(t) => {
+                    let m = wrap(self.product(fs, true), Prec::Product);
+                    quote! { #acc - #m }
+                }
+                _ => {
+                    let x = wrap(self.emit(t), Prec::Product);
+                    quote! { #acc + #x }
+                }
+            };
+        }
+        (acc, Prec::Sum)
+    }
+
+    fn is_temp(&self, e: Expr) -> bool {
+        self.uses.get(&e).is_some_and(|&n| n >= 2) && !self.cheap(e)
+    }
+
+    /// A product; with `abs_coef` the coefficient's sign is dropped (the
+    /// caller writes a minus).
+    fn product(&mut self, fs: &[Expr], abs_coef: bool) -> (TokenStream, Prec) {
+        let p = self.g.mul_parts(fs);
+        let coef = p
+            .coef
+            .map(|c| if abs_coef { c.abs() } else { c })
+            .filter(|&c| c != 1.0);
+        let neg = coef == Some(-1.0);
+        let mut acc: Option<(TokenStream, Prec)> = match coef {
+            Some(c) if !neg => Some(literal(c)),
+            _ => None,
+        };
+        for &f in &p.num {
+            let x = self.emit(f);
+            acc = Some(match acc {
+                None if neg => {
+                    let x = wrap(x, Prec::Unary);
+                    (quote! { -#x }, Prec::Unary)
+                }
+                None => x,
+                Some(a) => {
+                    let a = wrap(a, Prec::Product);
+                    let x = wrap(x, Prec::Unary);
+                    (quote! { #a * #x }, Prec::Product)
+                }
+            });
+        }
+        let acc = acc.unwrap_or_else(|| literal(coef.unwrap_or(1.0)));
+        if p.den.is_empty() {
+            return acc;
+        }
+        let mut den: Option<(TokenStream, Prec)> = None;
+        for &(b, k) in &p.den {
+            let x = self.power(b, i64::from(k));
+            den = Some(match den {
+                None => x,
+                Some(d) => {
+                    let d = wrap(d, Prec::Product);
+                    let x = wrap(x, Prec::Unary);
+                    (quote! { #d * #x }, Prec::Product)
+                }
+            });
+        }
+        let num = wrap(acc, Prec::Product);
+        let den = wrap(den.expect("non-empty denominator"), Prec::Unary);
+        (quote! { #num / #den }, Prec::Product)
+    }
+
+    /// `bⁿ` (n ≠ 0), written as the runtime's `powi` computes it.
+    fn power(&mut self, b: Expr, n: i64) -> (TokenStream, Prec) {
+        let (bt, bp) = self.emit(b);
+        let math = &self.math;
+        match n {
+            1 => (bt, bp),
+            -1 => {
+                let bt = wrap((bt, bp), Prec::Unary);
+                (quote! { 1.0 / #bt }, Prec::Product)
+            }
+            2 if bp == Prec::Atom => (quote! { #bt * #bt }, Prec::Product),
+            3 if bp == Prec::Atom => (quote! { #bt * #bt * #bt }, Prec::Product),
+            _ => {
+                let n = int_literal(n);
+                (quote! { #math::powi(#bt, #n) }, Prec::Atom)
+            }
+        }
+    }
+}
