@@ -50,9 +50,10 @@ impl ExprGraph {
         self.product(&[c, a])
     }
 
-    /// Σ terms (0 for none). Flattens nested sums, folds constants and
-    /// collects numeric coefficients of equal terms (`2·x + 3·x → 5·x`,
-    /// `x − x → 0`).
+    /// Σ terms (0 for none). Flattens nested sums (distributing a constant
+    /// coefficient over a sum term: `a − (b + c) → a − b − c`), folds
+    /// constants and collects numeric coefficients of equal terms
+    /// (`2·x + 3·x → 5·x`, `x − x → 0`).
     pub fn sum(&mut self, terms: &[Expr]) -> Expr {
         let mut constant = 0.0;
         // (base, coefficient) in first-seen order, and base → position.
@@ -63,6 +64,22 @@ impl ExprGraph {
             match self.node(t) {
                 Node::Const(c) => constant += *c,
                 Node::Add(ts) => stack.extend(ts.iter().rev().copied()),
+                // c·(a + b) → c·a + c·b, so that sums of sums cancel.
+                Node::Mul(fs)
+                    if fs.len() == 2
+                        && self.as_const(fs[0]).is_some()
+                        && matches!(self.node(fs[1]), Node::Add(_)) =>
+                {
+                    let c = self.as_const(fs[0]).unwrap_or(1.0);
+                    let Node::Add(ts) = self.node(fs[1]) else {
+                        unreachable!()
+                    };
+                    let ts = ts.clone();
+                    for &t in ts.iter().rev() {
+                        let ct = self.scale(c, t);
+                        stack.push(ct);
+                    }
+                }
                 _ => {
                     let (c, base) = self.split_coefficient(t);
                     match pos.get(&base) {
