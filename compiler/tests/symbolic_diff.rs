@@ -61,11 +61,13 @@ fn check_derivatives(g: &mut ExprGraph, e: Expr, x: f64, y: f64) -> Result<(), S
 }
 
 type Builder = fn(&mut ExprGraph, Expr, Expr, TableId) -> Expr;
+/// Whether a point is far enough from kinks and singularities.
+type Domain = fn(f64, f64) -> bool;
 
 /// One expression per operation, composed with an inner function of both
 /// variables so the chain rule is exercised, and a predicate for points far
 /// enough from kinks and singularities.
-fn cases() -> Vec<(&'static str, Builder, fn(f64, f64) -> bool)> {
+fn cases() -> Vec<(&'static str, Builder, Domain)> {
     fn any(_: f64, _: f64) -> bool {
         true
     }

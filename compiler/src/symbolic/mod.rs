@@ -23,17 +23,23 @@
 //!   exponents, which the interpreter, the printer and the code generator all
 //!   treat as a denominator (`a / b`), never as a multiplication by `1/b`.
 //!
-//! `Add` and `Mul` are n-ary and flat (no `Add` directly inside an `Add`, no
-//! `Mul` inside a `Mul`). A sum holds at most one constant (last), every other
-//! term is `coefficient · base` with distinct bases; terms are ordered by
-//! their base's handle, except that the first term with a positive
-//! coefficient is moved to the front so that sums read `a − b` rather than
-//! `−b + a`. A product holds at most one constant coefficient (first, never
-//! one) and factors `base^n` with distinct `(base, sign of n)`, ordered by base
-//! handle; exponents of the same base and sign are added (`x·x → x²`), but
-//! `x·x⁻¹` is *not* cancelled (that would change the value at `x = 0`).
-//! `Powi` is distributed over products (`(2·x·y)⁻¹ → 0.5·x⁻¹·y⁻¹`), so a
-//! power's base is never a product, a constant or another power.
+//! `Add` and `Mul` are n-ary and flat: no `Add` directly inside an `Add`,
+//! no `Mul` inside a `Mul`, and a constant multiple of a sum inside a sum is
+//! distributed (`a − (b + c)` becomes `a − b − c`).
+//!
+//! A sum holds at most one constant (last); every other term is
+//! `coefficient · base` with distinct bases. Terms are ordered by their
+//! base's handle, except that the first term with a positive coefficient is
+//! moved to the front, so that sums read `a − b` rather than `−b + a`.
+//!
+//! A product holds at most one constant coefficient (first, never one) and
+//! factors `base^n` with distinct `(base, sign of n)`, ordered parameters,
+//! inputs, time, states, locals, then compound factors (by handle within
+//! each group, so products read `c·θ`). Exponents of the same base and sign
+//! are added (`x·x → x²`), but `x·x⁻¹` is *not* cancelled (that would change
+//! the value at `x = 0`). `Powi` is distributed over products
+//! (`(2·x·y)⁻¹ → 0.5·x⁻¹·y⁻¹`), so a power's base is never a product, a
+//! constant or another power.
 //!
 //! # Evaluation order
 //!

@@ -181,7 +181,7 @@ impl ExprGraph {
         if coef == 0.0 {
             return self.constant(0.0);
         }
-        acc.sort_unstable();
+        acc.sort_unstable_by_key(|&(b, n)| (self.factor_rank(b), b, n));
         let mut out: Vec<Expr> = Vec::with_capacity(acc.len() + 1);
         if coef != 1.0 {
             out.push(self.constant(coef));
@@ -197,6 +197,21 @@ impl ExprGraph {
             0 => self.constant(coef),
             1 => out[0],
             _ => self.intern(Node::Mul(out.into_boxed_slice())),
+        }
+    }
+
+    /// Where a factor goes in a product: coefficients-like symbols first
+    /// (parameters, inputs, time), then states and locals, then compound
+    /// factors, so products read `c·θ` whatever order the symbols were
+    /// created in.
+    fn factor_rank(&self, b: Expr) -> u8 {
+        match self.node(b) {
+            Node::Symbol(Symbol::Param(_)) => 0,
+            Node::Symbol(Symbol::Input(_)) => 1,
+            Node::Symbol(Symbol::Time) => 2,
+            Node::Symbol(Symbol::State(_)) => 3,
+            Node::Symbol(Symbol::Local(_)) => 4,
+            _ => 5,
         }
     }
 
