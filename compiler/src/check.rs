@@ -1,1 +1,929 @@
-//! Checker (stub; being written).
+//! Checker: [`ast::Model`] → [`Topology`].
+//!
+//! Resolves every name to an index, validates every number, fills in the
+//! defaults, builds the member/element graph and finally asks
+//! [`crate::analysis::gear_diagnostics`] whether every gear of the shift
+//! matrix leaves exactly one degree of freedom. All problems are reported at
+//! once, in source order, each at the token that causes it.
+//!
+//! # Defaults
+//!
+//! | value | default |
+//! |---|---|
+//! | gear-set stiffness c | [`DEFAULT_GEARSET_STIFFNESS`] = 5·10⁵ N·m/rad |
+//! | gear-set damping d | critical for the set's own mode: d = 2·√(c·J_eff), 1/J_eff = Σᵢ nᵢ²/Jᵢ over its three ports (n = [`GearSetData::discrepancy_coefficients`], Jᵢ the port members' inertias) |
+//! | `valve_lag` | [`DEFAULT_VALVE_LAG`] = 0.02 s |
+//! | `max_pressure` | [`DEFAULT_MAX_PRESSURE`] = 20·10⁵ Pa |
+//! | `sigma1` | critically damped bristle mode: σ1 = 2·√(σ0·J_min/(F_N,max·R_f·n_f)), F_N,max = max_pressure·A_p − F_spr, J_min the smaller inertia of the clutch's two members (the braked member's for a brake) |
+//! | shaft `ratio` | [`DEFAULT_SHAFT_RATIO`] = 1 |
+//!
+//! The engine curve's speeds are converted from rpm to rad/s (× 2π/60) and
+//! k = z_ring / z_sun.
+
+use crate::ast::{self, Number, ident_name};
+use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::topology::{
+    Edge, EngineData, FrictionData, GearData, GearSetData, LoadData, MemberData, MemberId, Node,
+    ShaftData, ShiftData, Topology, VehicleData, WheelData,
+};
+use petgraph::graph::UnGraph;
+use proc_macro2::Span;
+use std::collections::{HashMap, HashSet};
+use std::fmt::Display;
+use syn::Ident;
+
+/// Default stiffness of a gear set's compliant element, N·m/rad.
+pub const DEFAULT_GEARSET_STIFFNESS: f64 = 5e5;
+/// Default first-order lag of a shift element's pressure, s.
+pub const DEFAULT_VALVE_LAG: f64 = 0.02;
+/// Default maximum control pressure of a shift element, Pa (20 bar).
+pub const DEFAULT_MAX_PRESSURE: f64 = 20e5;
+/// Default final-drive ratio of a shaft.
+pub const DEFAULT_SHAFT_RATIO: f64 = 1.0;
+
+/// Checks a parsed model and resolves it into a [`Topology`].
+///
+/// Reports unknown and duplicate names, members connected to nothing, gear
+/// sets using a member twice, clutches with both ends on one member,
+/// out-of-range numbers (see the module docs for the defaults filled in),
+/// the input/output/engine/vehicle/shift-matrix rules and the driveline
+/// wiring (every shaft from a member to a wheel, every wheel driven by one
+/// shaft and carried by the vehicle). When the gearbox itself resolves, the
+/// degree-of-freedom errors of [`crate::analysis::gear_diagnostics`] are
+/// appended. Errors come back in source order.
+pub fn check(model: &ast::Model) -> Result<Topology, Diagnostics> {
+    let mut cx = Checker::new(model);
+    cx.namespace();
+    let topo = cx.build();
+    if let Some(topo) = &topo {
+        cx.diags.extend(crate::analysis::gear_diagnostics(topo));
+    }
+    let mut errors = cx.diags;
+    crate::parse::sort_by_position(&mut errors);
+    match topo {
+        Some(topo) if errors.is_empty() => Ok(topo),
+        _ => Err(Diagnostics { errors }),
+    }
+}
+
+/// The kinds of named items (they share one namespace).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum NameKind {
+    Member,
+    GearSet,
+    Friction,
+    Shift,
+    Load,
+    Shaft,
+    Wheel,
+    Vehicle,
+}
+
+impl NameKind {
+    fn noun(self) -> &'static str {
+        match self {
+            NameKind::Member => "member",
+            NameKind::GearSet => "gear set",
+            NameKind::Friction => "friction material",
+            NameKind::Shift => "shift element",
+            NameKind::Load => "load",
+            NameKind::Shaft => "shaft",
+            NameKind::Wheel => "wheel",
+            NameKind::Vehicle => "vehicle",
+        }
+    }
+
+    /// "a member", "a gear set", … (every noun starts with a consonant).
+    fn with_article(self) -> String {
+        format!("a {}", self.noun())
+    }
+}
+
+struct Checker<'a> {
+    model: &'a ast::Model,
+    diags: Vec<Diagnostic>,
+    /// Every declared name: its kind and where it was first declared.
+    names: HashMap<String, (NameKind, Span)>,
+    /// First declaration of each name, per kind, as an index into its list.
+    members: HashMap<String, usize>,
+    frictions: HashMap<String, usize>,
+    shifts: HashMap<String, usize>,
+    wheels: HashMap<String, usize>,
+    /// Whether every name was declared once (indices are unambiguous).
+    unique: bool,
+}
+
+impl<'a> Checker<'a> {
+    fn new(model: &'a ast::Model) -> Self {
+        Checker {
+            model,
+            diags: Vec::new(),
+            names: HashMap::new(),
+            members: first_indices(model.members.iter().map(|m| &m.name)),
+            frictions: first_indices(model.frictions.iter().map(|f| &f.name)),
+            shifts: first_indices(model.shift_elements.iter().map(|s| &s.name)),
+            wheels: first_indices(model.wheels.iter().map(|w| &w.name)),
+            unique: true,
+        }
+    }
+
+    fn error(&mut self, span: Span, message: impl Into<String>) {
+        self.diags.push(Diagnostic::new(span, message));
+    }
+
+    // -- names ---------------------------------------------------------------
+
+    /// Registers every declared name; reports the second declaration of any
+    /// name (in source order).
+    fn namespace(&mut self) {
+        let m = self.model;
+        let mut all: Vec<(&Ident, NameKind)> = Vec::new();
+        all.extend(m.members.iter().map(|x| (&x.name, NameKind::Member)));
+        all.extend(m.gearsets.iter().map(|x| (&x.name, NameKind::GearSet)));
+        all.extend(m.frictions.iter().map(|x| (&x.name, NameKind::Friction)));
+        all.extend(m.shift_elements.iter().map(|x| (&x.name, NameKind::Shift)));
+        all.extend(m.loads.iter().map(|x| (&x.name, NameKind::Load)));
+        all.extend(m.shafts.iter().map(|x| (&x.name, NameKind::Shaft)));
+        all.extend(m.wheels.iter().map(|x| (&x.name, NameKind::Wheel)));
+        all.extend(m.vehicles.iter().map(|x| (&x.name, NameKind::Vehicle)));
+        all.sort_by_key(|(ident, _)| {
+            let start = ident.span().start();
+            (start.line, start.column)
+        });
+        for (ident, kind) in all {
+            let name = ident_name(ident);
+            if let Some((first_kind, first_span)) = self.names.get(&name).copied() {
+                let line = first_span.start().line;
+                let at = if line > 0 {
+                    format!(" at line {line}")
+                } else {
+                    String::new()
+                };
+                self.error(
+                    ident.span(),
+                    format!(
+                        "duplicate name `{name}` (first declared as {}{at})",
+                        first_kind.with_article()
+                    ),
+                );
+                self.unique = false;
+            } else {
+                self.names.insert(name, (kind, ident.span()));
+            }
+        }
+    }
+
+    /// Looks `ident` up among the items of `kind`; reports unknown names and
+    /// names of the wrong kind.
+    fn resolve(&mut self, ident: &Ident, kind: NameKind) -> Option<usize> {
+        let name = ident_name(ident);
+        let table = match kind {
+            NameKind::Member => &self.members,
+            NameKind::Friction => &self.frictions,
+            NameKind::Shift => &self.shifts,
+            NameKind::Wheel => &self.wheels,
+            _ => return None,
+        };
+        if let Some(&index) = table.get(&name) {
+            return Some(index);
+        }
+        let message = match self.names.get(&name) {
+            Some((other, _)) => {
+                format!(
+                    "`{name}` is {}, not {}",
+                    other.with_article(),
+                    kind.with_article()
+                )
+            }
+            None => {
+                let mut message = format!("unknown {} `{name}`", kind.noun());
+                if let Some(s) = did_you_mean(&name, table.keys().map(String::as_str)) {
+                    message.push_str(&format!("; did you mean `{s}`?"));
+                }
+                message
+            }
+        };
+        self.error(ident.span(), message);
+        None
+    }
+
+    // -- numbers -------------------------------------------------------------
+
+    fn positive(&mut self, n: Number, what: impl Display) -> bool {
+        let ok = n.value > 0.0;
+        if !ok {
+            self.error(n.span, format!("{what} must be positive (got {})", n.value));
+        }
+        ok
+    }
+
+    fn non_negative(&mut self, n: Number, what: impl Display) -> bool {
+        let ok = n.value >= 0.0;
+        if !ok {
+            self.error(
+                n.span,
+                format!("{what} must not be negative (got {})", n.value),
+            );
+        }
+        ok
+    }
+
+    fn positive_integer(&mut self, n: Number, what: impl Display) -> bool {
+        let v = n.value;
+        let ok = v > 0.0 && v.fract() == 0.0 && v <= f64::from(u32::MAX);
+        if !ok {
+            self.error(
+                n.span,
+                format!("{what} must be a positive integer (got {v})"),
+            );
+        }
+        ok
+    }
+
+    /// Checks that a curve's x values are strictly increasing (error at the
+    /// first point that is not).
+    fn increasing(&mut self, curve: &[(Number, Number)], what: &str, unit: &str) -> bool {
+        let mut ok = true;
+        for pair in curve.windows(2) {
+            let (prev, next) = (pair[0].0, pair[1].0);
+            if next.value <= prev.value {
+                self.error(
+                    next.span,
+                    format!(
+                        "{what} must be strictly increasing ({}{unit} after {}{unit})",
+                        next.value, prev.value
+                    ),
+                );
+                ok = false;
+            }
+        }
+        ok
+    }
+
+    // -- the whole model -------------------------------------------------------
+
+    /// Checks every item. Returns the topology when the gearbox resolved
+    /// (members, input, gear sets and shift elements), even if other errors
+    /// were found, so that the degree-of-freedom analysis can run as well.
+    fn build(&mut self) -> Option<Topology> {
+        let m = self.model;
+        let members = self.check_members();
+        let (input, outputs) = self.roles();
+        self.unused_members();
+        let frictions = self.check_frictions();
+        let gearsets: Vec<Option<GearSetData>> = m
+            .gearsets
+            .iter()
+            .map(|g| self.check_gearset(g, &members))
+            .collect();
+        let shifts: Vec<Option<ShiftData>> = m
+            .shift_elements
+            .iter()
+            .map(|s| self.check_shift(s, &members, &frictions))
+            .collect();
+        let engine = self.check_engine(input);
+        let loads: Vec<LoadData> = m.loads.iter().filter_map(|l| self.check_load(l)).collect();
+        let wheels = self.check_wheels();
+        let shafts = self.check_shafts();
+        let vehicle = self.check_vehicles();
+        let gears = self.check_gears();
+
+        let gearsets: Option<Vec<GearSetData>> = gearsets.into_iter().collect();
+        let shift_elements: Option<Vec<ShiftData>> = shifts.into_iter().collect();
+        let (input, gearsets, shift_elements) = (input?, gearsets?, shift_elements?);
+        if !self.unique {
+            return None;
+        }
+
+        let mut graph = UnGraph::new_undirected();
+        let housing = graph.add_node(Node::Housing);
+        let member_nodes: Vec<_> = (0..members.len())
+            .map(|i| graph.add_node(Node::Member(i)))
+            .collect();
+        for (g, set) in gearsets.iter().enumerate() {
+            let node = graph.add_node(Node::GearSet(g));
+            for (port, &member) in set.ports.iter().enumerate() {
+                graph.add_edge(node, member_nodes[member], Edge::Port(port));
+            }
+        }
+        for (s, shift) in shift_elements.iter().enumerate() {
+            let node = graph.add_node(Node::Shift(s));
+            let from = shift.from.map_or(housing, |m| member_nodes[m]);
+            graph.add_edge(node, from, Edge::From);
+            graph.add_edge(node, member_nodes[shift.to], Edge::To);
+        }
+
+        Some(Topology {
+            name: ident_name(&m.name),
+            docs: m.docs.clone(),
+            members,
+            input,
+            outputs,
+            gearsets,
+            frictions,
+            shift_elements,
+            engine,
+            loads,
+            shafts,
+            wheels,
+            vehicle,
+            gears,
+            graph,
+            member_nodes,
+        })
+    }
+
+    fn check_members(&mut self) -> Vec<MemberData> {
+        let mut out = Vec::new();
+        for member in &self.model.members {
+            let name = ident_name(&member.name);
+            self.positive(member.inertia, format_args!("inertia of member `{name}`"));
+            out.push(MemberData {
+                name,
+                role: member.role,
+                inertia: member.inertia.value,
+                docs: member.docs.clone(),
+                span: member.name.span(),
+            });
+        }
+        out
+    }
+
+    /// Exactly one input, at least one output.
+    fn roles(&mut self) -> (Option<MemberId>, Vec<MemberId>) {
+        let m = self.model;
+        let model_name = ident_name(&m.name);
+        let mut input: Option<MemberId> = None;
+        let mut outputs = Vec::new();
+        for (i, member) in m.members.iter().enumerate() {
+            match member.role {
+                ast::MemberRole::Input => match input {
+                    None => input = Some(i),
+                    Some(first) => self.error(
+                        member.name.span(),
+                        format!(
+                            "second input member `{}`: a model has exactly one `input member` (the first is `{}`)",
+                            ident_name(&member.name),
+                            ident_name(&m.members[first].name)
+                        ),
+                    ),
+                },
+                ast::MemberRole::Output => outputs.push(i),
+                ast::MemberRole::Internal => {}
+            }
+        }
+        if input.is_none() {
+            self.error(
+                m.name.span(),
+                format!("model `{model_name}` has no `input member`"),
+            );
+        }
+        if outputs.is_empty() {
+            self.error(
+                m.name.span(),
+                format!("model `{model_name}` has no `output member`"),
+            );
+        }
+        (input, outputs)
+    }
+
+    /// Members that no gear set, shift element, engine, load or shaft names.
+    fn unused_members(&mut self) {
+        let m = self.model;
+        let mut used: HashSet<String> = HashSet::new();
+        for g in &m.gearsets {
+            used.extend([&g.sun, &g.carrier, &g.ring].map(ident_name));
+        }
+        for s in &m.shift_elements {
+            match &s.kind {
+                ast::ShiftKind::Clutch { from, to } => used.extend([from, to].map(ident_name)),
+                ast::ShiftKind::Brake { on } => {
+                    used.insert(ident_name(on));
+                }
+            }
+        }
+        used.extend(m.engines.iter().map(|e| ident_name(&e.member)));
+        used.extend(m.loads.iter().map(|l| ident_name(&l.member)));
+        used.extend(m.shafts.iter().map(|s| ident_name(&s.from)));
+        for member in &m.members {
+            let name = ident_name(&member.name);
+            if !used.contains(&name) {
+                self.error(
+                    member.name.span(),
+                    format!("member `{name}` is not connected to any element"),
+                );
+            }
+        }
+    }
+
+    fn check_frictions(&mut self) -> Vec<FrictionData> {
+        let mut out = Vec::new();
+        for f in &self.model.frictions {
+            let name = ident_name(&f.name);
+            if f.curve.is_empty() {
+                self.error(
+                    f.name.span(),
+                    format!("friction curve of `{name}` needs at least one point"),
+                );
+            }
+            for &(slip, mu) in &f.curve {
+                self.non_negative(slip, format_args!("slip speed in friction `{name}`"));
+                self.positive(
+                    mu,
+                    format_args!("friction coefficient in friction `{name}`"),
+                );
+            }
+            self.increasing(&f.curve, &format!("slip speeds of friction `{name}`"), "");
+            self.positive(f.sigma0, format_args!("sigma0 of friction `{name}`"));
+            out.push(FrictionData {
+                name,
+                curve: f.curve.iter().map(|(x, y)| (x.value, y.value)).collect(),
+                sigma0: f.sigma0.value,
+            });
+        }
+        out
+    }
+
+    fn check_gearset(&mut self, g: &ast::GearSet, members: &[MemberData]) -> Option<GearSetData> {
+        let name = ident_name(&g.name);
+        let roles = [("sun", &g.sun), ("carrier", &g.carrier), ("ring", &g.ring)];
+        let mut ports = [None; 3];
+        let mut distinct = true;
+        for (i, (role, ident)) in roles.iter().enumerate() {
+            ports[i] = self.resolve(ident, NameKind::Member);
+            let member = ident_name(ident);
+            if let Some((first_role, _)) = roles[..i].iter().find(|(_, o)| ident_name(o) == member)
+            {
+                self.error(
+                    ident.span(),
+                    format!(
+                        "gear set `{name}` uses member `{member}` twice (as {first_role} and as {role})"
+                    ),
+                );
+                distinct = false;
+            }
+        }
+        let sun_ok =
+            self.positive_integer(g.teeth_sun, format_args!("sun teeth of gear set `{name}`"));
+        let ring_ok = self.positive_integer(
+            g.teeth_ring,
+            format_args!("ring teeth of gear set `{name}`"),
+        );
+        let (z_sun, z_ring) = (g.teeth_sun.value, g.teeth_ring.value);
+        let teeth_ok = sun_ok && ring_ok && z_ring > z_sun;
+        if sun_ok && ring_ok && z_ring <= z_sun {
+            self.error(
+                g.teeth_ring.span,
+                format!(
+                    "ring teeth of gear set `{name}` must exceed its sun teeth ({z_ring} ≤ {z_sun})"
+                ),
+            );
+        }
+        let stiffness = match g.stiffness {
+            Some(c) => {
+                self.positive(c, format_args!("stiffness of gear set `{name}`"));
+                c.value
+            }
+            None => DEFAULT_GEARSET_STIFFNESS,
+        };
+        if let Some(d) = g.damping {
+            self.non_negative(d, format_args!("damping of gear set `{name}`"));
+        }
+        let [Some(a), Some(b), Some(c)] = ports else {
+            return None;
+        };
+        if !distinct || !teeth_ok {
+            return None;
+        }
+        let mut data = GearSetData {
+            name,
+            kind: g.kind,
+            ports: [a, b, c],
+            teeth: (z_sun as u32, z_ring as u32),
+            k: z_ring / z_sun,
+            stiffness,
+            damping: 0.0,
+            docs: g.docs.clone(),
+            span: g.span,
+        };
+        data.damping = match g.damping {
+            Some(d) => d.value,
+            None => {
+                let n = data.discrepancy_coefficients();
+                let inv_j: f64 = (0..3)
+                    .map(|i| n[i] * n[i] / members[data.ports[i]].inertia)
+                    .sum();
+                2.0 * (stiffness / inv_j).sqrt()
+            }
+        };
+        Some(data)
+    }
+
+    fn check_shift(
+        &mut self,
+        s: &ast::ShiftElement,
+        members: &[MemberData],
+        frictions: &[FrictionData],
+    ) -> Option<ShiftData> {
+        let name = ident_name(&s.name);
+        let noun = match s.kind {
+            ast::ShiftKind::Clutch { .. } => "clutch",
+            ast::ShiftKind::Brake { .. } => "brake",
+        };
+        let ends = match &s.kind {
+            ast::ShiftKind::Clutch { from, to } => {
+                let (f, t) = (
+                    self.resolve(from, NameKind::Member),
+                    self.resolve(to, NameKind::Member),
+                );
+                if ident_name(from) == ident_name(to) {
+                    self.error(
+                        to.span(),
+                        format!(
+                            "clutch `{name}` cannot act: both ends are member `{}`",
+                            ident_name(to)
+                        ),
+                    );
+                    None
+                } else {
+                    f.zip(t).map(|(f, t)| (Some(f), t))
+                }
+            }
+            ast::ShiftKind::Brake { on } => self.resolve(on, NameKind::Member).map(|t| (None, t)),
+        };
+        let friction = self.resolve(&s.friction, NameKind::Friction);
+        let what = |key: &str| format!("{key} of {noun} `{name}`");
+        let plates_ok = self.positive_integer(s.plates, what("plates"));
+        let radius_ok = self.positive(s.radius, what("radius"));
+        let piston_ok = self.positive(s.piston, what("piston area"));
+        let spring_ok = self.non_negative(s.spring, what("spring force"));
+        let valve_lag = match s.valve_lag {
+            Some(v) => {
+                self.positive(v, what("valve_lag"));
+                v.value
+            }
+            None => DEFAULT_VALVE_LAG,
+        };
+        let max_pressure = match s.max_pressure {
+            Some(p) => self.positive(p, what("max_pressure")).then_some(p.value),
+            None => Some(DEFAULT_MAX_PRESSURE),
+        };
+        if let Some(sigma1) = s.sigma1 {
+            self.non_negative(sigma1, what("sigma1"));
+        }
+        // Maximum clamp force; a spring stronger than the piston at full
+        // pressure means the element can never engage.
+        let clamp = match (max_pressure, piston_ok && spring_ok) {
+            (Some(p), true) => {
+                let f_max = p * s.piston.value - s.spring.value;
+                if f_max <= 0.0 {
+                    self.error(
+                        s.spring.span,
+                        format!(
+                            "spring force exceeds the maximum clamp force of {noun} `{name}` ({} N ≥ max_pressure · piston = {} N)",
+                            s.spring.value,
+                            p * s.piston.value
+                        ),
+                    );
+                    None
+                } else {
+                    Some(f_max)
+                }
+            }
+            _ => None,
+        };
+        let (from, to) = ends?;
+        let friction = friction?;
+        let sigma1 = match s.sigma1 {
+            Some(v) => v.value,
+            None => {
+                let j_min = match from {
+                    Some(f) => members[f].inertia.min(members[to].inertia),
+                    None => members[to].inertia,
+                };
+                match clamp {
+                    Some(f_n) if plates_ok && radius_ok => {
+                        let sigma0 = frictions[friction].sigma0;
+                        2.0 * (sigma0 * j_min / (f_n * s.radius.value * s.plates.value)).sqrt()
+                    }
+                    _ => 0.0,
+                }
+            }
+        };
+        Some(ShiftData {
+            name,
+            from,
+            to,
+            friction,
+            plates: s.plates.value,
+            radius: s.radius.value,
+            piston: s.piston.value,
+            spring: s.spring.value,
+            valve_lag,
+            max_pressure: max_pressure.unwrap_or(DEFAULT_MAX_PRESSURE),
+            sigma1,
+            docs: s.docs.clone(),
+            span: s.span,
+        })
+    }
+
+    /// At most one engine, driving the input member.
+    fn check_engine(&mut self, input: Option<MemberId>) -> Option<EngineData> {
+        let m = self.model;
+        let mut result = None;
+        for (i, e) in m.engines.iter().enumerate() {
+            if i > 0 {
+                self.error(e.span, "second engine: a model has at most one engine");
+            }
+            let member = self.resolve(&e.member, NameKind::Member);
+            if let (Some(member), Some(input)) = (member, input)
+                && member != input
+            {
+                self.error(
+                    e.member.span(),
+                    format!(
+                        "the engine must drive the input member `{}`, not `{}`",
+                        ident_name(&m.members[input].name),
+                        ident_name(&e.member)
+                    ),
+                );
+            }
+            if e.torque.is_empty() {
+                self.error(e.span, "engine torque curve needs at least one point");
+            }
+            self.increasing(&e.torque, "engine speeds", " rpm");
+            if i == 0 {
+                result = member.map(|member| EngineData {
+                    member,
+                    curve: e
+                        .torque
+                        .iter()
+                        .map(|(rpm, t)| (rpm.value * std::f64::consts::PI / 30.0, t.value))
+                        .collect(),
+                    docs: e.docs.clone(),
+                });
+            }
+        }
+        result
+    }
+
+    fn check_load(&mut self, l: &ast::Load) -> Option<LoadData> {
+        let name = ident_name(&l.name);
+        let member = self.resolve(&l.member, NameKind::Member);
+        self.non_negative(
+            l.viscous,
+            format_args!("viscous coefficient of load `{name}`"),
+        );
+        Some(LoadData {
+            name,
+            member: member?,
+            viscous: l.viscous.value,
+        })
+    }
+
+    fn check_wheels(&mut self) -> Vec<WheelData> {
+        let mut out = Vec::new();
+        for w in &self.model.wheels {
+            let name = ident_name(&w.name);
+            let what = |key: &str| format!("{key} of wheel `{name}`");
+            self.positive(w.inertia, what("inertia"));
+            self.positive(w.radius, what("radius"));
+            self.non_negative(w.rolling, what("rolling resistance"));
+            let t = &w.tire;
+            self.positive(t.b, what("tire coefficient b"));
+            self.positive(t.c, what("tire coefficient c"));
+            self.positive(t.d, what("tire coefficient d"));
+            self.positive(t.v_min, what("tire v_min"));
+            out.push(WheelData {
+                name,
+                inertia: w.inertia.value,
+                radius: w.radius.value,
+                rolling: w.rolling.value,
+                tire: [t.b.value, t.c.value, t.d.value, t.e.value, t.v_min.value],
+            });
+        }
+        out
+    }
+
+    /// Shafts go from a member to a wheel; every wheel is driven by exactly one.
+    fn check_shafts(&mut self) -> Vec<ShaftData> {
+        let m = self.model;
+        let mut out = Vec::new();
+        let mut driven_by: HashMap<usize, String> = HashMap::new();
+        for s in &m.shafts {
+            let name = ident_name(&s.name);
+            let from = self.resolve(&s.from, NameKind::Member);
+            let to = self.resolve(&s.to, NameKind::Wheel);
+            if let Some(wheel) = to {
+                if let Some(first) = driven_by.get(&wheel) {
+                    let message = format!(
+                        "wheel `{}` is already driven by shaft `{first}`; each wheel is driven by exactly one shaft",
+                        ident_name(&s.to)
+                    );
+                    self.error(s.to.span(), message);
+                } else {
+                    driven_by.insert(wheel, name.clone());
+                }
+            }
+            self.positive(s.stiffness, format_args!("stiffness of shaft `{name}`"));
+            self.non_negative(s.damping, format_args!("damping of shaft `{name}`"));
+            let ratio = match s.ratio {
+                Some(r) => {
+                    self.positive(r, format_args!("ratio of shaft `{name}`"));
+                    r.value
+                }
+                None => DEFAULT_SHAFT_RATIO,
+            };
+            if let (Some(from), Some(to)) = (from, to) {
+                out.push(ShaftData {
+                    name,
+                    from,
+                    to,
+                    stiffness: s.stiffness.value,
+                    damping: s.damping.value,
+                    ratio,
+                });
+            }
+        }
+        for (i, w) in m.wheels.iter().enumerate() {
+            if self.wheels.get(&ident_name(&w.name)) == Some(&i) && !driven_by.contains_key(&i) {
+                self.error(
+                    w.name.span(),
+                    format!("wheel `{}` is not driven by any shaft", ident_name(&w.name)),
+                );
+            }
+        }
+        out
+    }
+
+    /// At most one vehicle; it carries every wheel, and wheels need it.
+    fn check_vehicles(&mut self) -> Option<VehicleData> {
+        let m = self.model;
+        let mut result = None;
+        for (i, v) in m.vehicles.iter().enumerate() {
+            let name = ident_name(&v.name);
+            if i > 0 {
+                self.error(
+                    v.name.span(),
+                    format!("second vehicle `{name}`: a model has at most one vehicle"),
+                );
+            }
+            let what = |key: &str| format!("{key} of vehicle `{name}`");
+            self.positive(v.mass, what("mass"));
+            let wheelbase_ok = self.positive(v.wheelbase, what("wheelbase"));
+            let (a, l) = (v.cg_to_front.value, v.wheelbase.value);
+            if wheelbase_ok && !(a > 0.0 && a < l) {
+                self.error(
+                    v.cg_to_front.span,
+                    format!("cg_to_front of vehicle `{name}` must lie strictly between 0 and the wheelbase {l} (got {a})"),
+                );
+            }
+            self.non_negative(v.cg_height, what("cg_height"));
+            self.non_negative(v.drag, what("drag"));
+            let front = self.resolve(&v.front, NameKind::Wheel);
+            let rear = self.resolve(&v.rear, NameKind::Wheel);
+            if let (Some(f), Some(r)) = (front, rear)
+                && f == r
+            {
+                self.error(
+                    v.rear.span(),
+                    format!(
+                        "vehicle `{name}` uses wheel `{}` for both axles",
+                        ident_name(&v.rear)
+                    ),
+                );
+            }
+            if i == 0 {
+                result = front.zip(rear).map(|(front, rear)| VehicleData {
+                    name,
+                    mass: v.mass.value,
+                    wheelbase: v.wheelbase.value,
+                    cg_to_front: v.cg_to_front.value,
+                    cg_height: v.cg_height.value,
+                    drag: v.drag.value,
+                    front,
+                    rear,
+                });
+            }
+        }
+        // Wheels the vehicle does not carry.
+        let carried: HashSet<String> = m
+            .vehicles
+            .first()
+            .map(|v| [&v.front, &v.rear].map(ident_name).into_iter().collect())
+            .unwrap_or_default();
+        for w in &m.wheels {
+            let wheel = ident_name(&w.name);
+            match m.vehicles.first() {
+                None => self.error(
+                    w.name.span(),
+                    format!("wheel `{wheel}` needs a `vehicle` (none is declared)"),
+                ),
+                Some(v) if !carried.contains(&wheel) => self.error(
+                    w.name.span(),
+                    format!(
+                        "wheel `{wheel}` is not an axle of vehicle `{}` (its `front` or `rear`)",
+                        ident_name(&v.name)
+                    ),
+                ),
+                Some(_) => {}
+            }
+        }
+        result
+    }
+
+    /// At most one shift matrix; every gear names distinct, known elements.
+    /// Gears that do not resolve are left out of the result (their errors
+    /// are reported), so the rest can still be analysed.
+    fn check_gears(&mut self) -> Vec<GearData> {
+        let m = self.model;
+        let mut result = Vec::new();
+        for (block, matrix) in m.gears.iter().enumerate() {
+            if block > 0 {
+                self.error(
+                    matrix.span,
+                    "second `gears` block: declare the whole shift matrix in one block",
+                );
+            }
+            let mut gear_names: HashSet<&str> = HashSet::new();
+            for gear in &matrix.gears {
+                if !gear_names.insert(&gear.name) {
+                    self.error(gear.span, format!("duplicate gear `{}`", gear.name));
+                }
+                let mut elements = Vec::new();
+                let mut ok = true;
+                for (i, element) in gear.elements.iter().enumerate() {
+                    let element_name = ident_name(element);
+                    if gear.elements[..i]
+                        .iter()
+                        .any(|e| ident_name(e) == element_name)
+                    {
+                        self.error(
+                            element.span(),
+                            format!("gear `{}` names `{element_name}` twice", gear.name),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                    match self.resolve(element, NameKind::Shift) {
+                        Some(index) => elements.push(index),
+                        None => ok = false,
+                    }
+                }
+                if ok && block == 0 {
+                    result.push(GearData {
+                        name: gear.name.clone(),
+                        elements,
+                        span: gear.span,
+                    });
+                }
+            }
+        }
+        result
+    }
+}
+
+/// First index of every name in declaration order.
+fn first_indices<'i>(names: impl Iterator<Item = &'i Ident>) -> HashMap<String, usize> {
+    let mut map = HashMap::new();
+    for (i, ident) in names.enumerate() {
+        map.entry(ident_name(ident)).or_insert(i);
+    }
+    map
+}
+
+/// The candidate closest to `name` if it is close enough to be a likely typo
+/// (edit distance at most a third of the length, at least 1; case is ignored
+/// when comparing).
+pub(crate) fn did_you_mean<'c>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'c str>,
+) -> Option<String> {
+    let limit = (name.chars().count() / 3).max(1);
+    let lower = name.to_lowercase();
+    candidates
+        .into_iter()
+        .filter(|c| *c != name)
+        .map(|c| (edit_distance(&lower, &c.to_lowercase()), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, c)| (*d, c.to_string()))
+        .map(|(_, c)| c.to_owned())
+}
+
+/// Levenshtein distance over chars.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (prev + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            prev = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
