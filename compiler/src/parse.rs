@@ -130,7 +130,7 @@ pub fn parse_tokens(tokens: TokenStream) -> Result<ast::Model, Diagnostics> {
 /// group or `;`.
 struct RawItem {
     tokens: TokenStream,
-    /// Span of the last token (where an unterminated item ends).
+    /// Span of the last token (where an unterminated item is cut off).
     last: Span,
     /// Whether the item ended in `{…}` or `;` (rather than at end of input).
     terminated: bool,
@@ -324,6 +324,8 @@ struct ModelParser {
     header: Option<(Vec<String>, syn::Visibility, Ident)>,
     /// Whether an item other than the header was seen (the header must come first).
     seen_item: bool,
+    /// Whether a (possibly malformed) header was seen.
+    header_attempted: bool,
     members: Vec<ast::Member>,
     gearsets: Vec<ast::GearSet>,
     frictions: Vec<ast::FrictionMaterial>,
@@ -350,30 +352,29 @@ impl ModelParser {
     /// Parses one top-level item, recording its errors.
     fn item(&mut self, raw: RawItem) {
         let RawItem {
-            tokens,
+            mut tokens,
             last,
             terminated,
         } = raw;
+        if !terminated {
+            // An item cut off by the end of the input. Left alone, syn would
+            // report "unexpected end of input" at the call site; a sentinel
+            // token that no rule accepts moves the error to the item's last
+            // token instead.
+            let mut sentinel = proc_macro2::Punct::new('@', proc_macro2::Spacing::Alone);
+            sentinel.set_span(last);
+            tokens.extend([TokenTree::Punct(sentinel)]);
+        }
         let result = (|input: ParseStream| self.parse_item(input)).parse2(tokens);
         if let Err(error) = result {
-            for e in error {
-                let message = e.to_string();
-                // At the end of an unterminated item syn points at the call
-                // site; the item's last token is the useful place.
-                let span = if !terminated && message.starts_with("unexpected end of input") {
-                    last
-                } else {
-                    e.span()
-                };
-                self.push(span, message);
-            }
+            self.push_error(error);
         }
     }
 
     /// Assembles the model, or returns every error in source order.
     fn finish(mut self, first_span: Span) -> Result<ast::Model, Diagnostics> {
         let header = self.header.take();
-        if header.is_none() {
+        if header.is_none() && !self.header_attempted {
             self.push(
                 first_span,
                 "missing model header: expected `model Name;` as the first item",
@@ -479,6 +480,7 @@ impl ModelParser {
         docs: Vec<String>,
         vis: syn::Visibility,
     ) -> syn::Result<()> {
+        self.header_attempted = true;
         let keyword: kw::model = input.parse()?;
         let name = parse_name(input)?;
         input.parse::<Token![;]>()?;
