@@ -1,0 +1,24 @@
+use orrery::transmission;
+
+transmission! {
+    /// A Simpson-type pair of sets with a gear that needs one more element.
+    pub model GearDof;
+
+    input member inp { inertia: 0.1 }
+    member ring1 { inertia: 0.02 }
+    member sun { inertia: 0.01 }
+    output member carrier_ring { inertia: 0.05 }
+    member carrier2 { inertia: 0.03 }
+
+    gearset PG1: simple { sun: sun, carrier: carrier_ring, ring: ring1, teeth: 30 / 72 }
+    gearset PG2: simple { sun: sun, carrier: carrier2, ring: carrier_ring, teeth: 30 / 72 }
+
+    friction f { curve: [0 => 0.12], sigma0: 2000 }
+    clutch forward from inp to ring1 { friction: f, plates: 4, radius: 0.08, piston: 0.008, spring: 800 }
+    brake low on carrier2 { friction: f, plates: 6, radius: 0.1, piston: 0.01, spring: 1000 }
+
+    // mistake: gear `2` engages only `forward` and leaves two degrees of freedom
+    gears { 1: forward low, 2: forward }
+}
+
+fn main() {}
