@@ -405,6 +405,15 @@ impl ModelParser {
     }
 
     fn parse_item(&mut self, input: ParseStream) -> syn::Result<()> {
+        if input.peek(Token![#]) && input.peek2(Token![!]) {
+            for attr in input.call(Attribute::parse_inner)? {
+                self.push(
+                    attr.pound_token.span,
+                    "inner attributes and `//!` comments are not supported; \
+                     document the model with `///` on its `model` header",
+                );
+            }
+        }
         let attrs = input.call(Attribute::parse_outer)?;
         let docs = self.docs(&attrs);
         let start = input.span();
@@ -838,6 +847,9 @@ impl ModelParser {
         seen: &mut Vec<&'static str>,
         fields: &mut Fields,
     ) -> syn::Result<()> {
+        if !content.peek(Ident::peek_any) {
+            return Err(content.error("expected a key (`key: value`)"));
+        }
         let key_ident = Ident::parse_any(content)?;
         let key_name = key_ident.to_string();
         let Some(key) = spec.iter().find(|k| k.name == key_name) else {
@@ -1040,7 +1052,7 @@ fn parse_name(input: ParseStream) -> syn::Result<Ident> {
 fn parse_gear(content: ParseStream) -> syn::Result<ast::Gear> {
     let (name, span) = if content.peek(LitInt) {
         let lit: LitInt = content.parse()?;
-        (lit.base10_digits().to_owned(), lit.span())
+        (lit.to_string(), lit.span())
     } else if content.peek(Ident::peek_any) {
         let ident = Ident::parse_any(content)?;
         (ast::ident_name(&ident), ident.span())

@@ -524,3 +524,36 @@ member c { inertia: K }
     ];
     assert_eq!(got, expected);
 }
+
+#[test]
+fn inner_doc_comments_are_rejected() {
+    let src = "//! File docs.\nmodel M;\n";
+    single_error(
+        src,
+        "inner attributes and `//!` comments are not supported; document the model with `///` \
+         on its `model` header",
+        "//!",
+        1,
+    );
+}
+
+#[test]
+fn expected_a_key() {
+    let src = "model M;\nmember x { : 1, inertia: 1 }\n";
+    single_error(src, "expected a key (`key: value`)", ": 1", 1);
+}
+
+#[test]
+fn gear_names_keep_their_literal_text() {
+    let m = parse_ok("model M; gears { 1st: A, 2: B, N: }");
+    let names: Vec<&str> = m.gears[0].gears.iter().map(|g| g.name.as_str()).collect();
+    assert_eq!(names, ["1st", "2", "N"]);
+}
+
+#[test]
+fn errors_in_one_item_do_not_hide_the_next() {
+    let src = "model M;\nmember a { inertia: 1 / 0 }\nmember b { inertia: 1, foo: 2 }\nmember c { inertia: X }\n";
+    let errors = parse_err(src);
+    let lines: Vec<usize> = errors.iter().map(|d| pos(d.span).0).collect();
+    assert_eq!(lines, [2, 3, 4]);
+}
