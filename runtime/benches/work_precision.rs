@@ -96,7 +96,7 @@ fn main() {
     // `cargo bench` passes `--bench`; nothing to parse.
     let start = Instant::now();
     println!(
-        "| problem | m | rtol | method | scd | mescd | f evals | J evals | steps | rejected | time [ms] | rodas.f scd / NFCN / NSTEP / NREJCT |"
+        "| problem | m | rtol | method | scd | mescd | f evals | J evals | steps | rejected (NREJCT) | time [ms] | rodas.f scd / NFCN / NSTEP / NREJCT |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     problem(
