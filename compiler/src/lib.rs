@@ -8,14 +8,89 @@
 //! ```
 //!
 //! No I/O happens here: callers hand in a `&str` or a `proc_macro2::TokenStream`
-//! and get tokens, listings or [`Diagnostics`] back.
+//! and get tokens, listings or [`Diagnostics`] back. The `transmission!` macro
+//! (crate `orrery-macros`) and the root build script are thin shims over
+//! [`compile_tokens`], [`compile_str`] and [`generate`].
+//!
+//! The DSL is documented in the repository README ("The gearbox language").
 
 pub mod analysis;
 pub mod ast;
 pub mod check;
+pub mod codegen;
 pub mod diagnostic;
+pub mod equations;
+pub mod listing;
 pub mod parse;
 pub mod symbolic;
 pub mod topology;
 
+pub use codegen::CodegenOptions;
 pub use diagnostic::{Diagnostic, Diagnostics};
+
+/// A checked model with its derived equations.
+pub struct Compiled {
+    /// Doc comments of the declaration.
+    pub docs: Vec<String>,
+    /// The resolved topology.
+    pub topology: topology::Topology,
+    /// The derived ODE system.
+    pub equations: equations::Equations,
+    /// Inlined and differentiated equations.
+    pub expanded: equations::Expanded,
+}
+
+impl Compiled {
+    /// The equation listing (system (2) first).
+    pub fn listing(&self) -> String {
+        listing::listing(&self.equations)
+    }
+
+    /// The generated Rust module as tokens.
+    pub fn generate(&self, opts: &CodegenOptions) -> proc_macro2::TokenStream {
+        codegen::generate(
+            &self.equations,
+            &self.expanded,
+            &self.docs,
+            &self.listing(),
+            opts,
+        )
+    }
+
+    /// An interpreter over the same DAG as the generated code.
+    pub fn interpreter(&self) -> equations::Interpreter<'_> {
+        equations::Interpreter::new(&self.equations, &self.expanded)
+    }
+}
+
+fn compile_model(model: ast::Model) -> Result<Compiled, Diagnostics> {
+    let topology = check::check(&model)?;
+    let mut equations = equations::derive(&topology);
+    let expanded = equations.expand();
+    Ok(Compiled {
+        docs: model.docs,
+        topology,
+        equations,
+        expanded,
+    })
+}
+
+/// Parses, checks and derives a model from `.gear` source text.
+pub fn compile_str(source: &str) -> Result<Compiled, Diagnostics> {
+    compile_model(parse::parse_str(source)?)
+}
+
+/// Parses, checks and derives a model from macro input tokens.
+pub fn compile_tokens(tokens: proc_macro2::TokenStream) -> Result<Compiled, Diagnostics> {
+    compile_model(parse::parse_tokens(tokens)?)
+}
+
+/// Compiles `.gear` source into a formatted Rust file (for build scripts):
+/// `Err` holds the rendered diagnostics (`file:line:col: error: …` with a
+/// caret under each span).
+pub fn generate_file(source: &str, file_name: &str, opts: &CodegenOptions) -> Result<String, String> {
+    let compiled = compile_str(source).map_err(|d| d.render(file_name, source))?;
+    let tokens = compiled.generate(opts);
+    codegen::format_file(&tokens, file_name)
+        .map_err(|e| format!("{file_name}: internal error: generated code does not parse: {e}"))
+}

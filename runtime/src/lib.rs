@@ -57,6 +57,20 @@
 //! steps without error control, and [`Integrator::step_fixed`] does a single
 //! step. Failures are [`Error`]s (with t and the state index), never panics;
 //! the counters are returned as [`Stats`].
+//!
+//! # Compatibility with `rodas.f`
+//!
+//! With [`Method::Rodas4`], [`Controller::Hairer`] and the default options,
+//! an integration between two stops takes exactly the steps of Hairer's
+//! `rodas.f` (version of 28 Oct 1996, `IWORK(2) = 1`): on the test set's
+//! HIRES, ROBER, VDPOL and POLLU the counts NSTEP, NACCPT, NREJCT
+//! ([`Stats::rodas_nrejct`]), NFCN and NJAC agree exactly (see
+//! `tests/rodas_counts.rs` and `BENCHMARKS.md`). Deliberate differences, none
+//! of which changes a step of a regular integration: the floor and step-count
+//! checks are also made after a rejection; a non-finite stage value rejects
+//! the step (h/5) instead of being propagated; the singular-matrix counter
+//! restarts after every accepted step; stops (breakpoints, tstops, control
+//! times) restart the controller as a new call of `rodas.f` would.
 #![no_std]
 #![forbid(unsafe_code)]
 // The unit tests of `math` (whose code is shared with the compiler's

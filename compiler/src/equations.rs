@@ -1,0 +1,758 @@
+//! Equation assembly: the resolved topology becomes the paper's ODE system as
+//! a symbolic DAG.
+//!
+//! The structure is the same for every clutch state (the point of the paper):
+//!
+//! * each gear set is a three-element differential mechanism with a compliant
+//!   element, eq. (1): Δω = n·ω, θ̇ = Δω, T_comp = c·θ + d·Δω, and the three
+//!   port torques T_port = −n_port·T_comp;
+//! * each clutch or brake is a LuGre friction link fed by a booster:
+//!   ż = ω_slip − σ0·|ω_slip|/μ_fs(|ω_slip|)·z, μ_f = σ0·z + σ1·ż,
+//!   F_N = max(p·A_p − F_spr, 0), T_FC = F_N·μ_f·R_f·n_f, with the pressure
+//!   following its command through a first-order valve lag;
+//! * each member obeys J·ω̇ = ΣT (system (2));
+//! * the load side: compliant shafts with final drive, wheels with a
+//!   magic-formula tire, and the vehicle body with longitudinal load transfer.
+//!
+//! Intermediate quantities are *locals*: named definitions in terms of
+//! states, parameters, inputs and earlier locals. They make the listing read
+//! like the paper, the generated right-hand side read like hand-written code,
+//! and they are the model's named outputs (every torque, power, slip, friction
+//! coefficient and clamp force, computed in situ).
+
+use crate::symbolic::{Expr, ExprGraph, Symbol, Table};
+use crate::topology::{MemberId, Topology};
+
+/// What a state variable is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateKind {
+    /// Angular speed of a member, rad/s.
+    MemberSpeed,
+    /// Twist ∫Δω dt of a gear set's compliant element, rad.
+    GearSetTwist,
+    /// LuGre bristle state z of a shift element, rad.
+    FrictionState,
+    /// Booster pressure of a shift element, Pa.
+    Pressure,
+    /// Twist of a compliant shaft, rad.
+    ShaftTwist,
+    /// Angular speed of a wheel, rad/s.
+    WheelSpeed,
+    /// Vehicle velocity, m/s.
+    VehicleSpeed,
+}
+
+/// A state variable x_i.
+#[derive(Clone, Debug)]
+pub struct StateVar {
+    /// Identifier in generated code and CSV columns (`omega_in`).
+    pub name: String,
+    /// Name in the listing (`ω_in`).
+    pub display: String,
+    /// What it is.
+    pub kind: StateKind,
+    /// SI unit.
+    pub unit: &'static str,
+    /// One-line description.
+    pub doc: String,
+}
+
+/// A numeric parameter with its default (a field of the generated `Params`).
+#[derive(Clone, Debug)]
+pub struct ParamVar {
+    /// Field name (`J_in`, `c_EG1`).
+    pub name: String,
+    /// Default value from the declaration.
+    pub default: f64,
+    /// SI unit.
+    pub unit: &'static str,
+    /// One-line description.
+    pub doc: String,
+}
+
+/// An input signal u_k (throttle, commanded pressures).
+#[derive(Clone, Debug)]
+pub struct InputVar {
+    /// Name (`throttle`, `p_cmd_FC1`).
+    pub name: String,
+    /// SI unit.
+    pub unit: &'static str,
+    /// One-line description.
+    pub doc: String,
+}
+
+/// Which listing section a local belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Section {
+    /// Gear-set kinematics and torques, eq. (1).
+    GearSets,
+    /// Boosters and LuGre friction links.
+    Friction,
+    /// Engine torque.
+    Engine,
+    /// Shafts, wheels, tires and vehicle.
+    LoadSide,
+    /// Element powers.
+    Powers,
+}
+
+/// A named intermediate quantity (also a named output).
+#[derive(Clone, Debug)]
+pub struct Local {
+    /// Identifier in generated code and outputs (`T_a2`, `mu_FC1`).
+    pub name: String,
+    /// Definition, in terms of states, parameters, inputs and earlier locals.
+    pub expr: Expr,
+    /// SI unit.
+    pub unit: &'static str,
+    /// One-line description.
+    pub doc: String,
+    /// Listing section.
+    pub section: Section,
+}
+
+/// One signed torque term of a member balance, for the listing of system (2).
+#[derive(Clone, Debug)]
+pub struct BalanceTerm {
+    /// +1 or −1.
+    pub sign: f64,
+    /// Index of the torque local.
+    pub local: usize,
+}
+
+/// The balance J·ω̇ = ΣT of one member.
+#[derive(Clone, Debug)]
+pub struct MemberBalance {
+    /// The member.
+    pub member: MemberId,
+    /// The signed torque terms in the paper's order (engine, gear-set ports
+    /// in set order, shift elements in declaration order, loads, shafts).
+    pub terms: Vec<BalanceTerm>,
+}
+
+/// The derived ODE system of a model.
+#[derive(Debug)]
+pub struct Equations {
+    /// The model's name.
+    pub name: String,
+    /// The expression DAG everything lives in.
+    pub graph: ExprGraph,
+    /// States x, in order.
+    pub states: Vec<StateVar>,
+    /// Parameters with defaults.
+    pub params: Vec<ParamVar>,
+    /// Inputs u. In expressions, `Symbol::Input(k)` for k < inputs.len() is
+    /// u_k and `Symbol::Input(inputs.len() + k)` is du_k/dt.
+    pub inputs: Vec<InputVar>,
+    /// Named intermediate quantities in dependency order.
+    pub locals: Vec<Local>,
+    /// ẋ_i in terms of locals, states, parameters and inputs.
+    pub derivatives: Vec<Expr>,
+    /// Member balances (for the listing).
+    pub balances: Vec<MemberBalance>,
+    /// Index of the throttle input, if the model has an engine.
+    pub throttle_input: Option<usize>,
+}
+
+/// Standard gravity, m/s².
+pub const GRAVITY: f64 = 9.80665;
+
+struct Builder {
+    g: ExprGraph,
+    states: Vec<StateVar>,
+    params: Vec<ParamVar>,
+    inputs: Vec<InputVar>,
+    locals: Vec<Local>,
+    derivatives: Vec<Option<Expr>>,
+    /// Local index of every local's symbol expression.
+    local_of: std::collections::HashMap<Expr, usize>,
+    /// Torque locals that deliver power T·ω to a member (not shift elements).
+    powered: Vec<(usize, MemberId)>,
+}
+
+impl Builder {
+    fn state(&mut self, name: String, display: String, kind: StateKind, unit: &'static str, doc: String) -> (usize, Expr) {
+        let i = self.states.len();
+        self.states.push(StateVar { name, display, kind, unit, doc });
+        self.derivatives.push(None);
+        (i, self.g.symbol(Symbol::State(i)))
+    }
+
+    fn param(&mut self, name: String, default: f64, unit: &'static str, doc: String) -> Expr {
+        let i = self.params.len();
+        self.params.push(ParamVar { name, default, unit, doc });
+        self.g.symbol(Symbol::Param(i))
+    }
+
+    fn input(&mut self, name: String, unit: &'static str, doc: String) -> usize {
+        let i = self.inputs.len();
+        self.inputs.push(InputVar { name, unit, doc });
+        i
+    }
+
+    fn local(&mut self, name: String, expr: Expr, unit: &'static str, doc: String, section: Section) -> Expr {
+        let i = self.locals.len();
+        self.locals.push(Local { name, expr, unit, doc, section });
+        let e = self.g.symbol(Symbol::Local(i));
+        self.local_of.insert(e, i);
+        e
+    }
+
+    fn index_of(&self, local: Expr) -> usize {
+        self.local_of[&local]
+    }
+
+    fn c(&mut self, v: f64) -> Expr {
+        self.g.constant(v)
+    }
+}
+
+/// The short index the paper uses for a gear set's port torques: `EG2` → `2`
+/// (so its torques are `T_a2`, `T_b2`, `T_c2`); other names are kept whole
+/// (`T_a_front`).
+pub fn gearset_suffix(name: &str) -> String {
+    let digits: String = name.chars().rev().take_while(|c| c.is_ascii_digit()).collect();
+    let prefix_len = name.len() - digits.len();
+    if !digits.is_empty() && prefix_len > 0 && name[..prefix_len].chars().all(|c| c.is_ascii_alphabetic()) {
+        digits.chars().rev().collect()
+    } else {
+        format!("_{name}")
+    }
+}
+
+/// Derives the ODE system of a checked model.
+pub fn derive(topo: &Topology) -> Equations {
+    let mut b = Builder {
+        g: ExprGraph::new(),
+        states: Vec::new(),
+        params: Vec::new(),
+        inputs: Vec::new(),
+        locals: Vec::new(),
+        derivatives: Vec::new(),
+        local_of: std::collections::HashMap::new(),
+        powered: Vec::new(),
+    };
+
+    // --- states: member speeds first (system (2) order), then the rest.
+    let mut omega = Vec::new();
+    let mut inertia = Vec::new();
+    for m in &topo.members {
+        let (_, w) = b.state(
+            format!("omega_{}", m.name),
+            format!("ω_{}", m.name),
+            StateKind::MemberSpeed,
+            "rad/s",
+            format!("angular speed of member `{}`", m.name),
+        );
+        omega.push(w);
+        let j = b.param(format!("J_{}", m.name), m.inertia, "kg·m²", format!("inertia of member `{}`", m.name));
+        inertia.push(j);
+    }
+    // Torque terms acting on each member, collected in the paper's order.
+    let mut terms: Vec<Vec<(f64, usize)>> = vec![Vec::new(); topo.members.len()];
+
+    // --- inputs: throttle, then one pressure command per shift element.
+    let throttle_input = topo
+        .engine
+        .as_ref()
+        .map(|_| b.input("throttle".into(), "1", "engine throttle, 0..1 of the full-load torque".into()));
+    let pressure_inputs: Vec<usize> = topo
+        .shift_elements
+        .iter()
+        .map(|s| b.input(format!("p_cmd_{}", s.name), "Pa", format!("commanded booster pressure of `{}`", s.name)))
+        .collect();
+
+    // --- engine (source torque on the input member).
+    if let (Some(engine), Some(ui)) = (&topo.engine, throttle_input) {
+        let xs: Vec<f64> = engine.curve.iter().map(|p| p.0).collect();
+        let ys: Vec<f64> = engine.curve.iter().map(|p| p.1).collect();
+        let table = b.g.add_table(Table::new("T_full", xs, ys));
+        let w = omega[engine.member];
+        let full = b.g.table(table, w);
+        let throttle = b.g.symbol(Symbol::Input(ui));
+        let t = b.g.mul(throttle, full);
+        let name = format!("T_{}", topo.members[engine.member].name);
+        let local = b.local(name, t, "N·m", "engine torque: throttle × full-load curve".into(), Section::Engine);
+        let idx = b.index_of(local);
+        terms[engine.member].push((1.0, idx));
+        b.powered.push((idx, engine.member));
+    }
+
+    // --- gear sets, eq. (1).
+    for set in &topo.gearsets {
+        let sfx = gearset_suffix(&set.name);
+        let (theta_i, theta) = b.state(
+            format!("theta_{}", set.name),
+            format!("θ_{}", set.name),
+            StateKind::GearSetTwist,
+            "rad",
+            format!("twist ∫Δω dt of the compliant element of `{}`", set.name),
+        );
+        let k = b.param(format!("k_{}", set.name), set.k, "1", format!("ring/sun tooth ratio of `{}`", set.name));
+        let c = b.param(format!("c_{}", set.name), set.stiffness, "N·m/rad", format!("stiffness of the compliant element of `{}`", set.name));
+        let d = b.param(format!("d_{}", set.name), set.damping, "N·m·s/rad", format!("damping of the compliant element of `{}`", set.name));
+        let one = b.c(1.0);
+        let [wa, wb, wc] = set.ports.map(|m| omega[m]);
+        // Symbolic discrepancy coefficients (see GearSetData::discrepancy_coefficients).
+        let (n, comp) = match set.kind {
+            crate::ast::GearSetKind::Simple => {
+                let kp1 = b.g.add(k, one);
+                let na = b.g.div(one, kp1);
+                let nc = b.g.div(k, kp1);
+                let nb = b.c(-1.0);
+                ([na, nb, nc], 1usize)
+            }
+            crate::ast::GearSetKind::DoublePinion => {
+                let na = b.g.div(one, k);
+                let km1 = b.g.sub(k, one);
+                let nb = b.g.div(km1, k);
+                let nc = b.c(-1.0);
+                ([na, nb, nc], 2usize)
+            }
+        };
+        let ta = b.g.mul(n[0], wa);
+        let tb = b.g.mul(n[1], wb);
+        let tc = b.g.mul(n[2], wc);
+        let dw = b.g.sum(&[ta, tb, tc]);
+        let dw = b.local(format!("dw_{}", set.name), dw, "rad/s", format!("speed discrepancy Δω of `{}`, eq. (1)", set.name), Section::GearSets);
+        b.derivatives[theta_i] = Some(dw);
+        let ct = b.g.mul(c, theta);
+        let dd = b.g.mul(d, dw);
+        let tcomp = b.g.add(ct, dd);
+        let letters = ["a", "b", "c"];
+        let comp_name = format!("T_{}{}", letters[comp], sfx);
+        let tcomp = b.local(comp_name, tcomp, "N·m", format!("torque of the compliant element of `{}`", set.name), Section::GearSets);
+        for port in 0..3 {
+            let idx = if port == comp {
+                b.index_of(tcomp)
+            } else {
+                let neg = b.g.neg(n[port]);
+                let t = b.g.mul(neg, tcomp);
+                let what = ["sun", "carrier", "ring"][port];
+                let l = b.local(format!("T_{}{}", letters[port], sfx), t, "N·m", format!("torque of `{}` on its {what} member", set.name), Section::GearSets);
+                b.index_of(l)
+            };
+            terms[set.ports[port]].push((1.0, idx));
+            b.powered.push((idx, set.ports[port]));
+        }
+    }
+
+    // --- shift elements: booster + LuGre. One μ_fs table per material.
+    let friction_tables: Vec<_> = topo
+        .frictions
+        .iter()
+        .map(|fr| {
+            let xs: Vec<f64> = fr.curve.iter().map(|q| q.0).collect();
+            let ys: Vec<f64> = fr.curve.iter().map(|q| q.1).collect();
+            b.g.add_table(Table::new(format!("mu_{}", fr.name), xs, ys))
+        })
+        .collect();
+    for (ei, se) in topo.shift_elements.iter().enumerate() {
+        let fr = &topo.frictions[se.friction];
+        let (z_i, z) = b.state(format!("z_{}", se.name), format!("z_{}", se.name), StateKind::FrictionState, "rad", format!("LuGre bristle state of `{}`", se.name));
+        let (p_i, p) = b.state(format!("p_{}", se.name), format!("p_{}", se.name), StateKind::Pressure, "Pa", format!("booster pressure of `{}`", se.name));
+        let sigma0 = b.param(format!("sigma0_{}", se.name), fr.sigma0, "1/rad", format!("LuGre stiffness of `{}`", se.name));
+        let sigma1 = b.param(format!("sigma1_{}", se.name), se.sigma1, "s/rad", format!("LuGre damping of `{}`", se.name));
+        let area = b.param(format!("A_{}", se.name), se.piston, "m²", format!("piston area of `{}`", se.name));
+        let spring = b.param(format!("F_spr_{}", se.name), se.spring, "N", format!("return-spring force of `{}`", se.name));
+        let radius = b.param(format!("R_{}", se.name), se.radius, "m", format!("effective friction radius of `{}`", se.name));
+        let plates = b.param(format!("n_{}", se.name), se.plates, "1", format!("friction faces of `{}`", se.name));
+        let tau = b.param(format!("tau_{}", se.name), se.valve_lag, "s", format!("valve lag of `{}`", se.name));
+        // Pressure lag: ṗ = (p_cmd − p)/τ.
+        let pcmd = b.g.symbol(Symbol::Input(pressure_inputs[ei]));
+        let dp = b.g.sub(pcmd, p);
+        let dp = b.g.div(dp, tau);
+        b.derivatives[p_i] = Some(dp);
+        // Booster: F_N = max(p·A_p − F_spr, 0).
+        let pa = b.g.mul(p, area);
+        let fnet = b.g.sub(pa, spring);
+        let zero = b.c(0.0);
+        let fn_ = b.g.max(fnet, zero);
+        let fn_ = b.local(format!("F_N_{}", se.name), fn_, "N", format!("clamp force of `{}`", se.name), Section::Friction);
+        // Slip ω_from − ω_to (housing = 0).
+        let w_to = omega[se.to];
+        let slip = match se.from {
+            Some(from) => b.g.sub(omega[from], w_to),
+            None => b.g.neg(w_to),
+        };
+        let slip = b.local(format!("slip_{}", se.name), slip, "rad/s", format!("slip speed of `{}`", se.name), Section::Friction);
+        let table = friction_tables[se.friction];
+        let aslip = b.g.abs(slip);
+        let mufs = b.g.table(table, aslip);
+        // ż = ω_slip − σ0·|ω_slip|/μ_fs·z
+        let s0a = b.g.mul(sigma0, aslip);
+        let ratio = b.g.div(s0a, mufs);
+        let rz = b.g.mul(ratio, z);
+        let dz = b.g.sub(slip, rz);
+        let dz = b.local(format!("dz_{}", se.name), dz, "rad/s", format!("LuGre state rate of `{}`", se.name), Section::Friction);
+        b.derivatives[z_i] = Some(dz);
+        // μ_f = σ0·z + σ1·ż
+        let s0z = b.g.mul(sigma0, z);
+        let s1dz = b.g.mul(sigma1, dz);
+        let mu = b.g.add(s0z, s1dz);
+        let mu = b.local(format!("mu_{}", se.name), mu, "1", format!("friction coefficient of `{}`", se.name), Section::Friction);
+        // T_FC = F_N·μ_f·R_f·n_f
+        let t = b.g.product(&[fn_, mu, radius, plates]);
+        let t = b.local(format!("T_{}", se.name), t, "N·m", format!("friction torque of `{}`", se.name), Section::Friction);
+        let ti = b.index_of(t);
+        terms[se.to].push((1.0, ti));
+        if let Some(from) = se.from {
+            terms[from].push((-1.0, ti));
+        }
+    }
+
+    // --- viscous loads.
+    for load in &topo.loads {
+        let d = b.param(format!("d_{}", load.name), load.viscous, "N·m·s/rad", format!("viscous coefficient of load `{}`", load.name));
+        let t = b.g.mul(d, omega[load.member]);
+        let t = b.local(format!("T_{}", load.name), t, "N·m", format!("torque taken by load `{}`", load.name), Section::LoadSide);
+        let li = b.index_of(t);
+        terms[load.member].push((-1.0, li));
+        b.powered.push((li, load.member));
+    }
+
+    // --- load side: shafts, wheels, vehicle.
+    let mut wheel_drive: Vec<Vec<(Expr, Expr)>> = vec![Vec::new(); topo.wheels.len()]; // (u0, T_shaft)
+    let mut wheel_omega = Vec::new();
+    let mut wheel_states = Vec::new();
+    for wheel in &topo.wheels {
+        let (wi, w) = b.state(format!("omega_{}", wheel.name), format!("ω_{}", wheel.name), StateKind::WheelSpeed, "rad/s", format!("angular speed of wheel `{}`", wheel.name));
+        wheel_omega.push(w);
+        wheel_states.push(wi);
+    }
+    for shaft in &topo.shafts {
+        let (phi_i, phi) = b.state(format!("phi_{}", shaft.name), format!("φ_{}", shaft.name), StateKind::ShaftTwist, "rad", format!("twist of shaft `{}`", shaft.name));
+        let c = b.param(format!("c_{}", shaft.name), shaft.stiffness, "N·m/rad", format!("stiffness of shaft `{}`", shaft.name));
+        let d = b.param(format!("d_{}", shaft.name), shaft.damping, "N·m·s/rad", format!("damping of shaft `{}`", shaft.name));
+        let u0 = b.param(format!("u0_{}", shaft.name), shaft.ratio, "1", format!("final-drive ratio behind shaft `{}`", shaft.name));
+        let uw = b.g.mul(u0, wheel_omega[shaft.to]);
+        let dphi = b.g.sub(omega[shaft.from], uw);
+        let dphi = b.local(format!("dphi_{}", shaft.name), dphi, "rad/s", format!("twist rate of shaft `{}`", shaft.name), Section::LoadSide);
+        b.derivatives[phi_i] = Some(dphi);
+        let cp = b.g.mul(c, phi);
+        let dd = b.g.mul(d, dphi);
+        let t = b.g.add(cp, dd);
+        let t = b.local(format!("T_{}", shaft.name), t, "N·m", format!("torque in shaft `{}`", shaft.name), Section::LoadSide);
+        let li = b.index_of(t);
+        terms[shaft.from].push((-1.0, li));
+        b.powered.push((li, shaft.from));
+        wheel_drive[shaft.to].push((u0, t));
+    }
+    if let Some(veh) = &topo.vehicle {
+        let (v_i, v) = b.state(format!("v_{}", veh.name), format!("v_{}", veh.name), StateKind::VehicleSpeed, "m/s", "vehicle velocity".into());
+        let m = b.param(format!("m_{}", veh.name), veh.mass, "kg", "vehicle mass".into());
+        let l = b.param(format!("L_{}", veh.name), veh.wheelbase, "m", "wheelbase".into());
+        let a = b.param(format!("a_{}", veh.name), veh.cg_to_front, "m", "centre of gravity behind the front axle".into());
+        let h = b.param(format!("h_{}", veh.name), veh.cg_height, "m", "height of the centre of gravity".into());
+        let drag = b.param(format!("k_drag_{}", veh.name), veh.drag, "kg/m", "air drag factor ½·ρ·c_w·A".into());
+        // Tire adhesion per axle (magic formula of the longitudinal slip).
+        let mut mu_tire = Vec::new();
+        let mut radius = Vec::new();
+        let mut rolling = Vec::new();
+        for (wi, wheel) in topo.wheels.iter().enumerate() {
+            let r = b.param(format!("r_{}", wheel.name), wheel.radius, "m", format!("rolling radius of `{}`", wheel.name));
+            let f = b.param(format!("f_roll_{}", wheel.name), wheel.rolling, "1", format!("rolling-resistance coefficient of `{}`", wheel.name));
+            let [tb, tc, td, te, tv] = wheel.tire;
+            let pb = b.param(format!("B_{}", wheel.name), tb, "1", format!("tire stiffness factor of `{}`", wheel.name));
+            let pc = b.param(format!("C_{}", wheel.name), tc, "1", format!("tire shape factor of `{}`", wheel.name));
+            let pd = b.param(format!("D_{}", wheel.name), td, "1", format!("tire peak adhesion of `{}`", wheel.name));
+            let pe = b.param(format!("E_{}", wheel.name), te, "1", format!("tire curvature factor of `{}`", wheel.name));
+            let pv = b.param(format!("v_min_{}", wheel.name), tv, "m/s", format!("slip regularisation speed of `{}`", wheel.name));
+            let wr = b.g.mul(wheel_omega[wi], r);
+            let num = b.g.sub(wr, v);
+            let av = b.g.abs(v);
+            let den = b.g.max(av, pv);
+            let s = b.g.div(num, den);
+            let s = b.local(format!("s_{}", wheel.name), s, "1", format!("longitudinal tire slip of `{}`", wheel.name), Section::LoadSide);
+            let bs = b.g.mul(pb, s);
+            let at = b.g.atan(bs);
+            let inner = b.g.sub(bs, at);
+            let ei = b.g.mul(pe, inner);
+            let arg = b.g.sub(bs, ei);
+            let at2 = b.g.atan(arg);
+            let cat = b.g.mul(pc, at2);
+            let sn = b.g.sin(cat);
+            let mu = b.g.mul(pd, sn);
+            let mu = b.local(format!("mu_tire_{}", wheel.name), mu, "1", format!("tire adhesion coefficient of `{}`", wheel.name), Section::LoadSide);
+            mu_tire.push(mu);
+            radius.push(r);
+            rolling.push((f, pv));
+        }
+        let (fi, ri) = (veh.front, veh.rear);
+        let g0 = b.c(GRAVITY);
+        // Drag F_w = k·v·|v|.
+        let av = b.g.abs(v);
+        let fw = b.g.product(&[drag, v, av]);
+        let fw = b.local(format!("F_w_{}", veh.name), fw, "N", "air drag force".into(), Section::LoadSide);
+        // Closed-form solution of the load-transfer loop:
+        // v̇ = [g·(b·μ1 + a·μ2)/L − F_w/m] / (1 + h·(μ1 − μ2)/L), b = L − a.
+        let bb = b.g.sub(l, a);
+        let t1 = b.g.mul(bb, mu_tire[fi]);
+        let t2 = b.g.mul(a, mu_tire[ri]);
+        let s12 = b.g.add(t1, t2);
+        let gs = b.g.mul(g0, s12);
+        let gsl = b.g.div(gs, l);
+        let fwm = b.g.div(fw, m);
+        let num = b.g.sub(gsl, fwm);
+        let dmu = b.g.sub(mu_tire[fi], mu_tire[ri]);
+        let hd = b.g.mul(h, dmu);
+        let hdl = b.g.div(hd, l);
+        let one = b.c(1.0);
+        let den = b.g.add(one, hdl);
+        let acc = b.g.div(num, den);
+        let acc = b.local(format!("a_x_{}", veh.name), acc, "m/s²", "vehicle acceleration".into(), Section::LoadSide);
+        b.derivatives[v_i] = Some(acc);
+        // Normal loads R_z1 = m·(g·b − a_x·h)/L, R_z2 = m·(g·a + a_x·h)/L.
+        let gb = b.g.mul(g0, bb);
+        let ah = b.g.mul(acc, h);
+        let n1 = b.g.sub(gb, ah);
+        let ga = b.g.mul(g0, a);
+        let n2 = b.g.add(ga, ah);
+        let n1 = b.g.mul(m, n1);
+        let n2 = b.g.mul(m, n2);
+        let rz1 = b.g.div(n1, l);
+        let rz2 = b.g.div(n2, l);
+        let mut rz = vec![rz1; topo.wheels.len()];
+        rz[fi] = b.local(format!("R_z_{}", topo.wheels[fi].name), rz1, "N", "normal load of the front axle".into(), Section::LoadSide);
+        rz[ri] = b.local(format!("R_z_{}", topo.wheels[ri].name), rz2, "N", "normal load of the rear axle".into(), Section::LoadSide);
+        // Wheels: J_w·ω̇_w = Σ u0·T_shaft − (R_z·μ_tire + R_z·f_roll·tanh(ω·r/v_min))·r.
+        for (wi, wheel) in topo.wheels.iter().enumerate() {
+            let jw = b.param(format!("J_{}", wheel.name), wheel.inertia, "kg·m²", format!("inertia of wheel `{}`", wheel.name));
+            let fx = b.g.mul(rz[wi], mu_tire[wi]);
+            let fx = b.local(format!("F_x_{}", wheel.name), fx, "N", format!("tire force of `{}`", wheel.name), Section::LoadSide);
+            let (f, pv) = rolling[wi];
+            let wr = b.g.mul(wheel_omega[wi], radius[wi]);
+            let q = b.g.div(wr, pv);
+            let th = b.g.tanh(q);
+            let froll = b.g.product(&[rz[wi], f, th]);
+            let froll = b.local(format!("F_roll_{}", wheel.name), froll, "N", format!("rolling resistance of `{}` (regularised at standstill)", wheel.name), Section::LoadSide);
+            let mut drive = Vec::new();
+            for &(u0, t) in &wheel_drive[wi] {
+                drive.push(b.g.mul(u0, t));
+            }
+            let drive = b.g.sum(&drive);
+            let fsum = b.g.add(fx, froll);
+            let resist = b.g.mul(fsum, radius[wi]);
+            let net = b.g.sub(drive, resist);
+            let dw = b.g.div(net, jw);
+            b.derivatives[wheel_states[wi]] = Some(dw);
+        }
+    }
+
+    // --- member balances, system (2).
+    let mut balances = Vec::new();
+    for (mi, member_terms) in terms.iter().enumerate() {
+        let mut sum = Vec::new();
+        for &(sign, li) in member_terms {
+            let t = b.g.symbol(Symbol::Local(li));
+            sum.push(if sign > 0.0 { t } else { b.g.neg(t) });
+        }
+        let total = b.g.sum(&sum);
+        let acc = b.g.div(total, inertia[mi]);
+        b.derivatives[mi] = Some(acc);
+        balances.push(MemberBalance {
+            member: mi,
+            terms: member_terms
+                .iter()
+                .map(|&(sign, local)| BalanceTerm { sign, local })
+                .collect(),
+        });
+    }
+
+    // --- element powers (power each element delivers to a member, T·ω; for
+    // shift elements the dissipated power T·ω_slip).
+    for (li, member) in b.powered.clone() {
+        let name = b.locals[li].name.clone();
+        let t = b.g.symbol(Symbol::Local(li));
+        let p = b.g.mul(t, omega[member]);
+        let doc = format!("power of `{name}` delivered to member `{}`", topo.members[member].name);
+        b.local(format!("P{}", &name[1..]), p, "W", doc, Section::Powers);
+    }
+    for se in &topo.shift_elements {
+        let t = find_local(&b, &format!("T_{}", se.name));
+        let s = find_local(&b, &format!("slip_{}", se.name));
+        if let (Some(t), Some(s)) = (t, s) {
+            let te = b.g.symbol(Symbol::Local(t));
+            let sl = b.g.symbol(Symbol::Local(s));
+            let p = b.g.mul(te, sl);
+            b.local(format!("P_{}", se.name), p, "W", format!("power dissipated in `{}`", se.name), Section::Powers);
+        }
+    }
+
+    let derivatives = b
+        .derivatives
+        .iter()
+        .map(|d| d.expect("every state gets a derivative"))
+        .collect();
+    Equations {
+        name: topo.name.clone(),
+        graph: b.g,
+        states: b.states,
+        params: b.params,
+        inputs: b.inputs,
+        locals: b.locals,
+        derivatives,
+        balances,
+        throttle_input,
+    }
+}
+
+fn find_local(b: &Builder, name: &str) -> Option<usize> {
+    b.locals.iter().position(|l| l.name == name)
+}
+
+/// The equations with every local inlined, differentiated: what the
+/// Jacobian, ∂f/∂t and the interpreter work on.
+#[derive(Debug, Clone)]
+pub struct Expanded {
+    /// ẋ_i in terms of states, parameters, inputs and time only.
+    pub rhs: Vec<Expr>,
+    /// Each local, inlined.
+    pub locals: Vec<Expr>,
+    /// Structural non-zeros (i, j, ∂f_i/∂x_j), row-major order.
+    pub jacobian: Vec<(usize, usize, Expr)>,
+    /// ∂f_i/∂t = Σ_k ∂f_i/∂u_k · du_k/dt (the inputs carry all explicit time
+    /// dependence).
+    pub dfdt: Vec<Expr>,
+}
+
+impl Equations {
+    /// Inlines the locals and differentiates: the analytic Jacobian and ∂f/∂t.
+    pub fn expand(&mut self) -> Expanded {
+        let mut inlined: Vec<Expr> = Vec::with_capacity(self.locals.len());
+        for local in &self.locals {
+            let e = self
+                .graph
+                .substitute(local.expr, &mut |s| match s {
+                    Symbol::Local(i) => Some(inlined[i]),
+                    _ => None,
+                });
+            inlined.push(e);
+        }
+        let rhs: Vec<Expr> = self
+            .derivatives
+            .iter()
+            .map(|&d| {
+                self.graph.substitute(d, &mut |s| match s {
+                    Symbol::Local(i) => Some(inlined[i]),
+                    _ => None,
+                })
+            })
+            .collect();
+        let n = self.states.len();
+        let mut jacobian = Vec::new();
+        for (i, &f) in rhs.iter().enumerate() {
+            for j in 0..n {
+                if !self.graph.depends_on(f, Symbol::State(j)) {
+                    continue;
+                }
+                let d = self.graph.diff(f, Symbol::State(j));
+                if !self.graph.is_zero(d) {
+                    jacobian.push((i, j, d));
+                }
+            }
+        }
+        let m = self.inputs.len();
+        let mut dfdt = Vec::with_capacity(n);
+        for &f in &rhs {
+            let mut terms = Vec::new();
+            for k in 0..m {
+                if !self.graph.depends_on(f, Symbol::Input(k)) {
+                    continue;
+                }
+                let d = self.graph.diff(f, Symbol::Input(k));
+                let rate = self.graph.symbol(Symbol::Input(m + k));
+                terms.push(self.graph.mul(d, rate));
+            }
+            dfdt.push(self.graph.sum(&terms));
+        }
+        Expanded {
+            rhs,
+            locals: inlined,
+            jacobian,
+            dfdt,
+        }
+    }
+
+    /// Default parameter values, in parameter order.
+    pub fn default_params(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.default).collect()
+    }
+
+    /// Index of the state called `name`.
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.states.iter().position(|s| s.name == name)
+    }
+
+    /// Index of the input called `name`.
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|s| s.name == name)
+    }
+
+    /// Index of the local (named output) called `name`.
+    pub fn local_index(&self, name: &str) -> Option<usize> {
+        self.locals.iter().position(|s| s.name == name)
+    }
+}
+
+/// Evaluates the expanded model with the interpreter: the second evaluator
+/// that tests hold generated code against, and what the CLI simulates
+/// `.gear` files with without compiling Rust.
+pub struct Interpreter<'e> {
+    eq: &'e Equations,
+    ex: &'e Expanded,
+    /// Parameter values (defaults unless changed).
+    pub params: Vec<f64>,
+}
+
+impl<'e> Interpreter<'e> {
+    /// An interpreter with the declaration's default parameters.
+    pub fn new(eq: &'e Equations, ex: &'e Expanded) -> Self {
+        Interpreter {
+            eq,
+            ex,
+            params: eq.default_params(),
+        }
+    }
+
+    fn env<'a>(&'a self, t: f64, x: &'a [f64], inputs: &'a [f64]) -> crate::symbolic::Env<'a> {
+        crate::symbolic::Env {
+            states: x,
+            params: &self.params,
+            inputs,
+            time: t,
+            locals: &[],
+        }
+    }
+
+    /// ẋ = f(t, x) for inputs `u` (length M) and their rates `du` (length M).
+    pub fn rhs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<f64> {
+        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
+        self.eq.graph.eval(&self.ex.rhs, &self.env(t, x, &inputs))
+    }
+
+    /// Dense row-major Jacobian ∂f/∂x.
+    pub fn jacobian(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<Vec<f64>> {
+        let n = self.eq.states.len();
+        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
+        let roots: Vec<Expr> = self.ex.jacobian.iter().map(|e| e.2).collect();
+        let values = self.eq.graph.eval(&roots, &self.env(t, x, &inputs));
+        let mut jac = vec![vec![0.0; n]; n];
+        for (&(i, j, _), v) in self.ex.jacobian.iter().zip(values) {
+            jac[i][j] = v;
+        }
+        jac
+    }
+
+    /// ∂f/∂t through the inputs' rates.
+    pub fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<f64> {
+        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
+        self.eq.graph.eval(&self.ex.dfdt, &self.env(t, x, &inputs))
+    }
+
+    /// Every named output (local), in local order.
+    pub fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<f64> {
+        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
+        self.eq.graph.eval(&self.ex.locals, &self.env(t, x, &inputs))
+    }
+}

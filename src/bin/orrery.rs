@@ -1,0 +1,2 @@
+//! The `orrery` command line (being written).
+fn main() {}

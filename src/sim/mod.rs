@@ -1,0 +1,5 @@
+//! Simulation of the paper's vehicle model: scenarios, input profiles, the
+//! shift controller and results.
+
+pub mod profile;
+pub mod scenario;
