@@ -1,5 +1,6 @@
 //! Symbolic differentiation, memoized per `(expression, symbol)`.
 
+use super::graph::symbol_bit;
 use super::{Expr, ExprGraph, Func, Node, Symbol};
 
 impl ExprGraph {
@@ -22,29 +23,39 @@ impl ExprGraph {
     /// (a Jacobian: every right-hand side by every state) visit each node
     /// once per symbol.
     pub fn diff(&mut self, e: Expr, wrt: Symbol) -> Expr {
+        let bit = symbol_bit(wrt);
+        if !self.may_depend(e, bit) {
+            return self.constant(0.0);
+        }
         if let Some(&d) = self.diff_memo.get(&(e, wrt)) {
             return d;
         }
+        let zero = self.constant(0.0);
+        // Visit the nodes that may depend on `wrt` and are not memoized yet;
+        // the others have derivative zero or a memo entry.
         let memo = &self.diff_memo;
         let order = self.reachable_by(
             &[e],
-            |n, out| out.extend_from_slice(n.children()),
+            |n, out| {
+                out.extend(n.children().iter().filter(|&&c| self.may_depend(c, bit)));
+            },
             |n| memo.contains_key(&(n, wrt)),
         );
         for n in order {
             if self.diff_memo.contains_key(&(n, wrt)) {
                 continue;
             }
-            let d = self.diff_node(n, wrt);
+            let d = self.diff_node(n, wrt, zero);
             self.diff_memo.insert((n, wrt), d);
         }
         self.diff_memo[&(e, wrt)]
     }
 
-    /// The derivative of one node, given those of its children in the memo.
-    fn diff_node(&mut self, n: Expr, wrt: Symbol) -> Expr {
+    /// The derivative of one node, given those of its children: memoized, or
+    /// zero for children independent of `wrt`.
+    fn diff_node(&mut self, n: Expr, wrt: Symbol, zero: Expr) -> Expr {
         let node = self.node(n).clone();
-        let d = |g: &Self, c: Expr| g.diff_memo[&(c, wrt)];
+        let d = |g: &Self, c: Expr| g.diff_memo.get(&(c, wrt)).copied().unwrap_or(zero);
         match node {
             Node::Const(_) => self.constant(0.0),
             Node::Symbol(s) => self.constant(if s == wrt { 1.0 } else { 0.0 }),

@@ -51,6 +51,9 @@ impl Hash for Node {
 #[derive(Clone, Debug, Default)]
 pub struct ExprGraph {
     nodes: Vec<Node>,
+    /// Per node, the union of [`symbol_bit`] over its symbols: a clear bit
+    /// proves independence of every symbol mapped to it.
+    masks: Vec<u64>,
     index: HashMap<Node, Expr>,
     tables: Vec<Table>,
     pub(super) diff_memo: HashMap<(Expr, Symbol), Expr>,
@@ -96,6 +99,14 @@ impl ExprGraph {
         }
         debug_assert!(node.children().iter().all(|c| c.index() < self.nodes.len()));
         let e = Expr(u32::try_from(self.nodes.len()).expect("expression graph exceeds 2³² nodes"));
+        let mask = match &node {
+            Node::Symbol(s) => symbol_bit(*s),
+            n => n
+                .children()
+                .iter()
+                .fold(0, |m, c| m | self.masks[c.index()]),
+        };
+        self.masks.push(mask);
         self.nodes.push(node.clone());
         self.index.insert(node, e);
         e
@@ -140,10 +151,11 @@ impl ExprGraph {
 
     /// Whether `s` occurs in `e`.
     pub fn depends_on(&self, e: Expr, s: Symbol) -> bool {
+        let bit = symbol_bit(s);
         let mut seen = HashSet::new();
         let mut stack = vec![e];
         while let Some(n) = stack.pop() {
-            if !seen.insert(n) {
+            if !self.may_depend(n, bit) || !seen.insert(n) {
                 continue;
             }
             match self.node(n) {
@@ -152,6 +164,12 @@ impl ExprGraph {
             }
         }
         false
+    }
+
+    /// False only if `e` certainly does not contain a symbol with this
+    /// [`symbol_bit`].
+    pub(super) fn may_depend(&self, e: Expr, bit: u64) -> bool {
+        self.masks[e.index()] & bit != 0
     }
 
     /// Every symbol occurring in `e`.
@@ -271,4 +289,23 @@ impl ExprGraph {
             _ => 1.0,
         }
     }
+}
+
+/// The bit of a symbol in the dependency masks: states (the usual variables
+/// of differentiation) get bits 0–39 by index, everything else shares the
+/// other 24 by hash.
+pub(super) fn symbol_bit(s: Symbol) -> u64 {
+    let spread = |kind: u64, i: usize| {
+        let h = (kind.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (i as u64))
+            .wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        40 + (h >> 32) % 24
+    };
+    let bit = match s {
+        Symbol::State(i) => (i % 40) as u64,
+        Symbol::Param(i) => spread(1, i),
+        Symbol::Input(i) => spread(2, i),
+        Symbol::Time => spread(3, 0),
+        Symbol::Local(i) => spread(4, i),
+    };
+    1 << bit
 }
