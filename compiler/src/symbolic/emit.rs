@@ -40,6 +40,12 @@ pub struct Assignment {
 /// Statements `let tN = …;` for every non-trivial node used more than once
 /// (numbered in emission order from `t0`, each before its first use),
 /// followed by `target = value;` for each assignment, in order.
+///
+/// Trivial nodes, written out at each use, are constants, symbols and
+/// constant multiples of a symbol (`-x[0]`, `2.0 * x[0]`). The base of a
+/// square or cube written as `b * b` / `b * b * b` counts as used that many
+/// times, so a compound base gets a temporary. If a local ident has the form
+/// `t<digits>`, temporaries are named `t_0`, `t_1`, … instead.
 pub fn emit_block(g: &ExprGraph, assignments: &[Assignment], naming: &dyn Naming) -> TokenStream {
     emit_locals(g, &[], assignments, naming)
 }

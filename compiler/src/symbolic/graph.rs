@@ -222,7 +222,9 @@ impl ExprGraph {
 
     /// Replace symbols: every `Symbol(s)` with `f(s) = Some(r)` becomes `r`,
     /// and the expression is rebuilt (and re-simplified) above it. Each node
-    /// of `e` is visited once; `f` is called once per distinct symbol.
+    /// of `e` is visited once; `f` is called once per distinct symbol. The
+    /// replacements are not themselves substituted into: to inline locals
+    /// that use earlier locals, inline the definitions in order first.
     pub fn substitute(&mut self, e: Expr, f: &mut dyn FnMut(Symbol) -> Option<Expr>) -> Expr {
         let order = self.reachable(&[e]);
         let mut map: HashMap<Expr, Expr> = HashMap::with_capacity(order.len());

@@ -50,6 +50,32 @@
 //! call the same [`orrery_runtime::math`] functions, so interpreted and
 //! compiled models agree bit for bit.
 //!
+//! # Example
+//!
+//! ```
+//! use orrery_compiler::symbolic::{Env, ExprGraph, Symbol};
+//!
+//! let mut g = ExprGraph::new();
+//! let (c, theta) = (g.symbol(Symbol::Param(0)), g.symbol(Symbol::State(0)));
+//! let (d, dw) = (g.symbol(Symbol::Param(1)), g.symbol(Symbol::State(1)));
+//! let spring = g.mul(c, theta);
+//! let damper = g.mul(d, dw);
+//! let torque = g.add(spring, damper);
+//! assert_eq!(torque, g.add(damper, spring)); // hash-consed, canonical order
+//!
+//! let names = |s: Symbol| match s {
+//!     Symbol::Param(0) => "c".to_string(),
+//!     Symbol::Param(_) => "d".to_string(),
+//!     Symbol::State(0) => "θ".to_string(),
+//!     _ => "Δω".to_string(),
+//! };
+//! assert_eq!(g.display(torque, &names), "c·θ + d·Δω");
+//! assert_eq!(g.diff(torque, Symbol::State(0)), c);
+//!
+//! let env = Env { states: &[0.1, 2.0], params: &[1e4, 5.0], inputs: &[], time: 0.0, locals: &[] };
+//! assert_eq!(g.eval(&[torque], &env), vec![1e4 * 0.1 + 5.0 * 2.0]);
+//! ```
+//!
 //! # Locals
 //!
 //! [`Symbol::Local`] stands for a named intermediate quantity (a local `let`
