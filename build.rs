@@ -41,7 +41,9 @@ fn main() {
                 if let Err(e) = fs::write(&file, code) {
                     fail(&format!("{}: cannot write: {e}", file.display()));
                 }
-                index.push_str(&format!("include!(concat!(env!(\"OUT_DIR\"), \"/{stem}.rs\"));\n"));
+                index.push_str(&format!(
+                    "include!(concat!(env!(\"OUT_DIR\"), \"/{stem}.rs\"));\n"
+                ));
                 index.push_str(&format!(
                     "/// Source text of `{display}`.\npub const {}_SOURCE: &str = include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/{display}\"));\n",
                     stem.to_uppercase()

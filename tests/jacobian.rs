@@ -1,6 +1,8 @@
 //! The generated analytic Jacobian of the paper's model equals finite
 //! differences of the generated right-hand side, and the generated code
 //! equals the interpreter evaluating the same DAG.
+// Matrix tests read best with explicit indices.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 
@@ -41,8 +43,23 @@ fn state_kinds() -> Vec<StateKind> {
     compiled.equations.states.iter().map(|s| s.kind).collect()
 }
 
-/// Central differences with one Richardson extrapolation step (error O(h⁴)).
-fn fd_jacobian(model: &NineSpeed<[f64; M]>, x: &[f64; N]) -> [[f64; N]; N] {
+/// A typical magnitude of each kind of state: finite-difference steps are
+/// taken relative to it, not to the current value (which may be near zero).
+fn typical_scale(kind: StateKind) -> f64 {
+    match kind {
+        StateKind::MemberSpeed => 100.0,
+        StateKind::GearSetTwist => 1e-3,
+        StateKind::FrictionState => 1e-5,
+        StateKind::Pressure => 1e6,
+        StateKind::ShaftTwist => 0.1,
+        StateKind::WheelSpeed => 50.0,
+        StateKind::VehicleSpeed => 20.0,
+    }
+}
+
+/// Central differences with one Richardson extrapolation step (error O(h⁴)),
+/// step 1e-4 of the state's typical scale.
+fn fd_jacobian(model: &NineSpeed<[f64; M]>, x: &[f64; N], kinds: &[StateKind]) -> [[f64; N]; N] {
     let mut jac = [[0.0; N]; N];
     let f = |x: &[f64; N]| {
         let mut dx = [0.0; N];
@@ -50,7 +67,7 @@ fn fd_jacobian(model: &NineSpeed<[f64; M]>, x: &[f64; N]) -> [[f64; N]; N] {
         dx
     };
     for j in 0..N {
-        let h = 1e-5 * x[j].abs().max(1e-6);
+        let h = 1e-4 * typical_scale(kinds[j]);
         let central = |h: f64| {
             let (mut xp, mut xm) = (*x, *x);
             xp[j] += h;
@@ -84,7 +101,7 @@ fn analytic_jacobian_matches_finite_differences_at_random_states() {
         let model = NineSpeed::new(u);
         let mut jac = [[0.0; N]; N];
         model.jacobian(0.0, &x, &mut jac);
-        let fd = fd_jacobian(&model, &x);
+        let fd = fd_jacobian(&model, &x, &kinds);
         for i in 0..N {
             let row_max = (0..N).map(|j| jac[i][j].abs()).fold(0.0, f64::max);
             let floor = 1e-6 * row_max;
@@ -132,7 +149,8 @@ fn jacobian_writes_only_its_sparsity_pattern() {
             }
         }
     }
-    assert!(nine_speed::JACOBIAN_NNZ < N * N / 3, "the Jacobian should be sparse");
+    let nnz = nine_speed::JACOBIAN_PATTERN.len();
+    assert!(nnz < N * N / 3, "the Jacobian should be sparse: {nnz} of {}", N * N);
 }
 
 #[test]
@@ -147,7 +165,7 @@ fn generated_code_equals_the_interpreter() {
         let model = NineSpeed::new(u);
         let mut dx = [0.0; N];
         model.rhs(0.0, &x, &mut dx);
-        let reference = interp.rhs(0.0, &x, &u, &vec![0.0; M]);
+        let reference = interp.rhs(0.0, &x, &u, &[0.0; M]);
         for i in 0..N {
             let scale = reference[i].abs().max(1e-300);
             assert!(
@@ -160,7 +178,7 @@ fn generated_code_equals_the_interpreter() {
         }
         let mut jac = [[0.0; N]; N];
         model.jacobian(0.0, &x, &mut jac);
-        let jref = interp.jacobian(0.0, &x, &u, &vec![0.0; M]);
+        let jref = interp.jacobian(0.0, &x, &u, &[0.0; M]);
         for i in 0..N {
             for j in 0..N {
                 let scale = jref[i][j].abs();

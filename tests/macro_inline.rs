@@ -46,7 +46,11 @@ fn locked_stage_balances_at_the_kinematic_ratio() {
     let mut dx = [0.0; stage::N];
     model.rhs(0.0, &x, &mut dx);
     // Kinematically consistent speeds: no twist rate of the compliant carrier.
-    assert!(dx[stage::state::theta_P1].abs() < 1e-12, "{}", dx[stage::state::theta_P1]);
+    assert!(
+        dx[stage::state::theta_P1].abs() < 1e-12,
+        "{}",
+        dx[stage::state::theta_P1]
+    );
     // Pressure at its command: no pressure rate.
     assert_eq!(dx[stage::state::p_B], 0.0);
 }

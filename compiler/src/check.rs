@@ -48,14 +48,20 @@ pub const DEFAULT_SHAFT_RATIO: f64 = 1.0;
 /// out-of-range numbers (see the module docs for the defaults filled in),
 /// the input/output/engine/vehicle/shift-matrix rules and the driveline
 /// wiring (every shaft from a member to a wheel, every wheel driven by one
-/// shaft and carried by the vehicle). When the gearbox itself resolves, the
-/// degree-of-freedom errors of [`crate::analysis::gear_diagnostics`] are
-/// appended. Errors come back in source order.
+/// shaft and carried by the vehicle). When the gearbox itself resolves and
+/// every member is connected, the degree-of-freedom errors of
+/// [`crate::analysis::gear_diagnostics`] are appended (an unconnected member
+/// is a free degree of freedom in every gear: one error says it better than
+/// one per gear). Errors come back in source order.
 pub fn check(model: &ast::Model) -> Result<Topology, Diagnostics> {
     let mut cx = Checker::new(model);
     cx.namespace();
     let topo = cx.build();
-    if let Some(topo) = &topo {
+    let unconnected = cx
+        .diags
+        .iter()
+        .any(|d| d.message.ends_with("is not connected to any element"));
+    if let (Some(topo), false) = (&topo, unconnected) {
         cx.diags.extend(crate::analysis::gear_diagnostics(topo));
     }
     let mut errors = cx.diags;

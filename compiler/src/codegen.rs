@@ -74,7 +74,9 @@ impl Naming for ModelNaming<'_> {
                 quote!(params.#f)
             }
             Symbol::Input(k) if k < m => ident(&self.eq.inputs[k].name).into_token_stream(),
-            Symbol::Input(k) => format_ident!("d_{}", self.eq.inputs[k - m].name).into_token_stream(),
+            Symbol::Input(k) => {
+                format_ident!("d_{}", self.eq.inputs[k - m].name).into_token_stream()
+            }
             Symbol::Time => quote!(t),
             Symbol::Local(i) => ident(&self.eq.locals[i].name).into_token_stream(),
         }
@@ -131,7 +133,13 @@ fn doc_attrs(lines: &[String]) -> TokenStream {
 }
 
 /// Generates the model module.
-pub fn generate(eq: &Equations, ex: &Expanded, docs: &[String], listing: &str, opts: &CodegenOptions) -> TokenStream {
+pub fn generate(
+    eq: &Equations,
+    ex: &Expanded,
+    docs: &[String],
+    listing: &str,
+    opts: &CodegenOptions,
+) -> TokenStream {
     let rt = &opts.runtime;
     let vis = &opts.vis;
     let naming = ModelNaming { eq, runtime: rt };
@@ -207,7 +215,11 @@ pub fn generate(eq: &Equations, ex: &Expanded, docs: &[String], listing: &str, o
     // Bindings shared by every function.
     let state_idents: Vec<Ident> = eq.states.iter().map(|s| ident(&s.name)).collect();
     let input_idents: Vec<Ident> = eq.inputs.iter().map(|s| ident(&s.name)).collect();
-    let rate_idents: Vec<Ident> = eq.inputs.iter().map(|s| format_ident!("d_{}", s.name)).collect();
+    let rate_idents: Vec<Ident> = eq
+        .inputs
+        .iter()
+        .map(|s| format_ident!("d_{}", s.name))
+        .collect();
     let prologue = quote! {
         let params = &self.params;
         let mut u = [0.0; #m];
@@ -238,11 +250,8 @@ pub fn generate(eq: &Equations, ex: &Expanded, docs: &[String], listing: &str, o
     let rhs_body = emit_locals(g, &rhs_locals, &rhs_assign, &naming);
 
     // Outputs: every local.
-    let all_locals: Vec<(Ident, crate::symbolic::Expr)> = eq
-        .locals
-        .iter()
-        .map(|l| (ident(&l.name), l.expr))
-        .collect();
+    let all_locals: Vec<(Ident, crate::symbolic::Expr)> =
+        eq.locals.iter().map(|l| (ident(&l.name), l.expr)).collect();
     let out_body = emit_locals(g, &all_locals, &[], &naming);
 
     // Jacobian: structural non-zeros of the expanded system.

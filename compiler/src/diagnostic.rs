@@ -95,7 +95,11 @@ impl Diagnostics {
             let start = d.span.start();
             let end = d.span.end();
             let (line, col) = (start.line, start.column);
-            out.push_str(&format!("{file}:{line}:{}: error: {}\n", col + 1, d.message));
+            out.push_str(&format!(
+                "{file}:{line}:{}: error: {}\n",
+                col + 1,
+                d.message
+            ));
             if line >= 1 && line <= lines.len() {
                 let text = lines[line - 1];
                 let width = if end.line == start.line && end.column > col {

@@ -171,16 +171,34 @@ struct Builder {
 }
 
 impl Builder {
-    fn state(&mut self, name: String, display: String, kind: StateKind, unit: &'static str, doc: String) -> (usize, Expr) {
+    fn state(
+        &mut self,
+        name: String,
+        display: String,
+        kind: StateKind,
+        unit: &'static str,
+        doc: String,
+    ) -> (usize, Expr) {
         let i = self.states.len();
-        self.states.push(StateVar { name, display, kind, unit, doc });
+        self.states.push(StateVar {
+            name,
+            display,
+            kind,
+            unit,
+            doc,
+        });
         self.derivatives.push(None);
         (i, self.g.symbol(Symbol::State(i)))
     }
 
     fn param(&mut self, name: String, default: f64, unit: &'static str, doc: String) -> Expr {
         let i = self.params.len();
-        self.params.push(ParamVar { name, default, unit, doc });
+        self.params.push(ParamVar {
+            name,
+            default,
+            unit,
+            doc,
+        });
         self.g.symbol(Symbol::Param(i))
     }
 
@@ -190,9 +208,22 @@ impl Builder {
         i
     }
 
-    fn local(&mut self, name: String, expr: Expr, unit: &'static str, doc: String, section: Section) -> Expr {
+    fn local(
+        &mut self,
+        name: String,
+        expr: Expr,
+        unit: &'static str,
+        doc: String,
+        section: Section,
+    ) -> Expr {
         let i = self.locals.len();
-        self.locals.push(Local { name, expr, unit, doc, section });
+        self.locals.push(Local {
+            name,
+            expr,
+            unit,
+            doc,
+            section,
+        });
         let e = self.g.symbol(Symbol::Local(i));
         self.local_of.insert(e, i);
         e
@@ -211,9 +242,16 @@ impl Builder {
 /// (so its torques are `T_a2`, `T_b2`, `T_c2`); other names are kept whole
 /// (`T_a_front`).
 pub fn gearset_suffix(name: &str) -> String {
-    let digits: String = name.chars().rev().take_while(|c| c.is_ascii_digit()).collect();
+    let digits: String = name
+        .chars()
+        .rev()
+        .take_while(|c| c.is_ascii_digit())
+        .collect();
     let prefix_len = name.len() - digits.len();
-    if !digits.is_empty() && prefix_len > 0 && name[..prefix_len].chars().all(|c| c.is_ascii_alphabetic()) {
+    if !digits.is_empty()
+        && prefix_len > 0
+        && name[..prefix_len].chars().all(|c| c.is_ascii_alphabetic())
+    {
         digits.chars().rev().collect()
     } else {
         format!("_{name}")
@@ -245,21 +283,35 @@ pub fn derive(topo: &Topology) -> Equations {
             format!("angular speed of member `{}`", m.name),
         );
         omega.push(w);
-        let j = b.param(format!("J_{}", m.name), m.inertia, "kg·m²", format!("inertia of member `{}`", m.name));
+        let j = b.param(
+            format!("J_{}", m.name),
+            m.inertia,
+            "kg·m²",
+            format!("inertia of member `{}`", m.name),
+        );
         inertia.push(j);
     }
     // Torque terms acting on each member, collected in the paper's order.
     let mut terms: Vec<Vec<(f64, usize)>> = vec![Vec::new(); topo.members.len()];
 
     // --- inputs: throttle, then one pressure command per shift element.
-    let throttle_input = topo
-        .engine
-        .as_ref()
-        .map(|_| b.input("throttle".into(), "1", "engine throttle, 0..1 of the full-load torque".into()));
+    let throttle_input = topo.engine.as_ref().map(|_| {
+        b.input(
+            "throttle".into(),
+            "1",
+            "engine throttle, 0..1 of the full-load torque".into(),
+        )
+    });
     let pressure_inputs: Vec<usize> = topo
         .shift_elements
         .iter()
-        .map(|s| b.input(format!("p_cmd_{}", s.name), "Pa", format!("commanded booster pressure of `{}`", s.name)))
+        .map(|s| {
+            b.input(
+                format!("p_cmd_{}", s.name),
+                "Pa",
+                format!("commanded booster pressure of `{}`", s.name),
+            )
+        })
         .collect();
 
     // --- engine (source torque on the input member).
@@ -272,7 +324,13 @@ pub fn derive(topo: &Topology) -> Equations {
         let throttle = b.g.symbol(Symbol::Input(ui));
         let t = b.g.mul(throttle, full);
         let name = format!("T_{}", topo.members[engine.member].name);
-        let local = b.local(name, t, "N·m", "engine torque: throttle × full-load curve".into(), Section::Engine);
+        let local = b.local(
+            name,
+            t,
+            "N·m",
+            "engine torque: throttle × full-load curve".into(),
+            Section::Engine,
+        );
         let idx = b.index_of(local);
         terms[engine.member].push((1.0, idx));
         b.powered.push((idx, engine.member));
@@ -288,9 +346,24 @@ pub fn derive(topo: &Topology) -> Equations {
             "rad",
             format!("twist ∫Δω dt of the compliant element of `{}`", set.name),
         );
-        let k = b.param(format!("k_{}", set.name), set.k, "1", format!("ring/sun tooth ratio of `{}`", set.name));
-        let c = b.param(format!("c_{}", set.name), set.stiffness, "N·m/rad", format!("stiffness of the compliant element of `{}`", set.name));
-        let d = b.param(format!("d_{}", set.name), set.damping, "N·m·s/rad", format!("damping of the compliant element of `{}`", set.name));
+        let k = b.param(
+            format!("k_{}", set.name),
+            set.k,
+            "1",
+            format!("ring/sun tooth ratio of `{}`", set.name),
+        );
+        let c = b.param(
+            format!("c_{}", set.name),
+            set.stiffness,
+            "N·m/rad",
+            format!("stiffness of the compliant element of `{}`", set.name),
+        );
+        let d = b.param(
+            format!("d_{}", set.name),
+            set.damping,
+            "N·m·s/rad",
+            format!("damping of the compliant element of `{}`", set.name),
+        );
         let one = b.c(1.0);
         let [wa, wb, wc] = set.ports.map(|m| omega[m]);
         // Symbolic discrepancy coefficients (see GearSetData::discrepancy_coefficients).
@@ -314,14 +387,26 @@ pub fn derive(topo: &Topology) -> Equations {
         let tb = b.g.mul(n[1], wb);
         let tc = b.g.mul(n[2], wc);
         let dw = b.g.sum(&[ta, tb, tc]);
-        let dw = b.local(format!("dw_{}", set.name), dw, "rad/s", format!("speed discrepancy Δω of `{}`, eq. (1)", set.name), Section::GearSets);
+        let dw = b.local(
+            format!("dw_{}", set.name),
+            dw,
+            "rad/s",
+            format!("speed discrepancy Δω of `{}`, eq. (1)", set.name),
+            Section::GearSets,
+        );
         b.derivatives[theta_i] = Some(dw);
         let ct = b.g.mul(c, theta);
         let dd = b.g.mul(d, dw);
         let tcomp = b.g.add(ct, dd);
         let letters = ["a", "b", "c"];
         let comp_name = format!("T_{}{}", letters[comp], sfx);
-        let tcomp = b.local(comp_name, tcomp, "N·m", format!("torque of the compliant element of `{}`", set.name), Section::GearSets);
+        let tcomp = b.local(
+            comp_name,
+            tcomp,
+            "N·m",
+            format!("torque of the compliant element of `{}`", set.name),
+            Section::GearSets,
+        );
         for port in 0..3 {
             let idx = if port == comp {
                 b.index_of(tcomp)
@@ -329,7 +414,13 @@ pub fn derive(topo: &Topology) -> Equations {
                 let neg = b.g.neg(n[port]);
                 let t = b.g.mul(neg, tcomp);
                 let what = ["sun", "carrier", "ring"][port];
-                let l = b.local(format!("T_{}{}", letters[port], sfx), t, "N·m", format!("torque of `{}` on its {what} member", set.name), Section::GearSets);
+                let l = b.local(
+                    format!("T_{}{}", letters[port], sfx),
+                    t,
+                    "N·m",
+                    format!("torque of `{}` on its {what} member", set.name),
+                    Section::GearSets,
+                );
                 b.index_of(l)
             };
             terms[set.ports[port]].push((1.0, idx));
@@ -349,15 +440,62 @@ pub fn derive(topo: &Topology) -> Equations {
         .collect();
     for (ei, se) in topo.shift_elements.iter().enumerate() {
         let fr = &topo.frictions[se.friction];
-        let (z_i, z) = b.state(format!("z_{}", se.name), format!("z_{}", se.name), StateKind::FrictionState, "rad", format!("LuGre bristle state of `{}`", se.name));
-        let (p_i, p) = b.state(format!("p_{}", se.name), format!("p_{}", se.name), StateKind::Pressure, "Pa", format!("booster pressure of `{}`", se.name));
-        let sigma0 = b.param(format!("sigma0_{}", se.name), fr.sigma0, "1/rad", format!("LuGre stiffness of `{}`", se.name));
-        let sigma1 = b.param(format!("sigma1_{}", se.name), se.sigma1, "s/rad", format!("LuGre damping of `{}`", se.name));
-        let area = b.param(format!("A_{}", se.name), se.piston, "m²", format!("piston area of `{}`", se.name));
-        let spring = b.param(format!("F_spr_{}", se.name), se.spring, "N", format!("return-spring force of `{}`", se.name));
-        let radius = b.param(format!("R_{}", se.name), se.radius, "m", format!("effective friction radius of `{}`", se.name));
-        let plates = b.param(format!("n_{}", se.name), se.plates, "1", format!("friction faces of `{}`", se.name));
-        let tau = b.param(format!("tau_{}", se.name), se.valve_lag, "s", format!("valve lag of `{}`", se.name));
+        let (z_i, z) = b.state(
+            format!("z_{}", se.name),
+            format!("z_{}", se.name),
+            StateKind::FrictionState,
+            "rad",
+            format!("LuGre bristle state of `{}`", se.name),
+        );
+        let (p_i, p) = b.state(
+            format!("p_{}", se.name),
+            format!("p_{}", se.name),
+            StateKind::Pressure,
+            "Pa",
+            format!("booster pressure of `{}`", se.name),
+        );
+        let sigma0 = b.param(
+            format!("sigma0_{}", se.name),
+            fr.sigma0,
+            "1/rad",
+            format!("LuGre stiffness of `{}`", se.name),
+        );
+        let sigma1 = b.param(
+            format!("sigma1_{}", se.name),
+            se.sigma1,
+            "s/rad",
+            format!("LuGre damping of `{}`", se.name),
+        );
+        let area = b.param(
+            format!("A_{}", se.name),
+            se.piston,
+            "m²",
+            format!("piston area of `{}`", se.name),
+        );
+        let spring = b.param(
+            format!("F_spr_{}", se.name),
+            se.spring,
+            "N",
+            format!("return-spring force of `{}`", se.name),
+        );
+        let radius = b.param(
+            format!("R_{}", se.name),
+            se.radius,
+            "m",
+            format!("effective friction radius of `{}`", se.name),
+        );
+        let plates = b.param(
+            format!("n_{}", se.name),
+            se.plates,
+            "1",
+            format!("friction faces of `{}`", se.name),
+        );
+        let tau = b.param(
+            format!("tau_{}", se.name),
+            se.valve_lag,
+            "s",
+            format!("valve lag of `{}`", se.name),
+        );
         // Pressure lag: ṗ = (p_cmd − p)/τ.
         let pcmd = b.g.symbol(Symbol::Input(pressure_inputs[ei]));
         let dp = b.g.sub(pcmd, p);
@@ -368,14 +506,26 @@ pub fn derive(topo: &Topology) -> Equations {
         let fnet = b.g.sub(pa, spring);
         let zero = b.c(0.0);
         let fn_ = b.g.max(fnet, zero);
-        let fn_ = b.local(format!("F_N_{}", se.name), fn_, "N", format!("clamp force of `{}`", se.name), Section::Friction);
+        let fn_ = b.local(
+            format!("F_N_{}", se.name),
+            fn_,
+            "N",
+            format!("clamp force of `{}`", se.name),
+            Section::Friction,
+        );
         // Slip ω_from − ω_to (housing = 0).
         let w_to = omega[se.to];
         let slip = match se.from {
             Some(from) => b.g.sub(omega[from], w_to),
             None => b.g.neg(w_to),
         };
-        let slip = b.local(format!("slip_{}", se.name), slip, "rad/s", format!("slip speed of `{}`", se.name), Section::Friction);
+        let slip = b.local(
+            format!("slip_{}", se.name),
+            slip,
+            "rad/s",
+            format!("slip speed of `{}`", se.name),
+            Section::Friction,
+        );
         let table = friction_tables[se.friction];
         let aslip = b.g.abs(slip);
         let mufs = b.g.table(table, aslip);
@@ -384,16 +534,34 @@ pub fn derive(topo: &Topology) -> Equations {
         let ratio = b.g.div(s0a, mufs);
         let rz = b.g.mul(ratio, z);
         let dz = b.g.sub(slip, rz);
-        let dz = b.local(format!("dz_{}", se.name), dz, "rad/s", format!("LuGre state rate of `{}`", se.name), Section::Friction);
+        let dz = b.local(
+            format!("dz_{}", se.name),
+            dz,
+            "rad/s",
+            format!("LuGre state rate of `{}`", se.name),
+            Section::Friction,
+        );
         b.derivatives[z_i] = Some(dz);
         // μ_f = σ0·z + σ1·ż
         let s0z = b.g.mul(sigma0, z);
         let s1dz = b.g.mul(sigma1, dz);
         let mu = b.g.add(s0z, s1dz);
-        let mu = b.local(format!("mu_{}", se.name), mu, "1", format!("friction coefficient of `{}`", se.name), Section::Friction);
+        let mu = b.local(
+            format!("mu_{}", se.name),
+            mu,
+            "1",
+            format!("friction coefficient of `{}`", se.name),
+            Section::Friction,
+        );
         // T_FC = F_N·μ_f·R_f·n_f
         let t = b.g.product(&[fn_, mu, radius, plates]);
-        let t = b.local(format!("T_{}", se.name), t, "N·m", format!("friction torque of `{}`", se.name), Section::Friction);
+        let t = b.local(
+            format!("T_{}", se.name),
+            t,
+            "N·m",
+            format!("friction torque of `{}`", se.name),
+            Section::Friction,
+        );
         let ti = b.index_of(t);
         terms[se.to].push((1.0, ti));
         if let Some(from) = se.from {
@@ -403,9 +571,20 @@ pub fn derive(topo: &Topology) -> Equations {
 
     // --- viscous loads.
     for load in &topo.loads {
-        let d = b.param(format!("d_{}", load.name), load.viscous, "N·m·s/rad", format!("viscous coefficient of load `{}`", load.name));
+        let d = b.param(
+            format!("d_{}", load.name),
+            load.viscous,
+            "N·m·s/rad",
+            format!("viscous coefficient of load `{}`", load.name),
+        );
         let t = b.g.mul(d, omega[load.member]);
-        let t = b.local(format!("T_{}", load.name), t, "N·m", format!("torque taken by load `{}`", load.name), Section::LoadSide);
+        let t = b.local(
+            format!("T_{}", load.name),
+            t,
+            "N·m",
+            format!("torque taken by load `{}`", load.name),
+            Section::LoadSide,
+        );
         let li = b.index_of(t);
         terms[load.member].push((-1.0, li));
         b.powered.push((li, load.member));
@@ -416,54 +595,165 @@ pub fn derive(topo: &Topology) -> Equations {
     let mut wheel_omega = Vec::new();
     let mut wheel_states = Vec::new();
     for wheel in &topo.wheels {
-        let (wi, w) = b.state(format!("omega_{}", wheel.name), format!("ω_{}", wheel.name), StateKind::WheelSpeed, "rad/s", format!("angular speed of wheel `{}`", wheel.name));
+        let (wi, w) = b.state(
+            format!("omega_{}", wheel.name),
+            format!("ω_{}", wheel.name),
+            StateKind::WheelSpeed,
+            "rad/s",
+            format!("angular speed of wheel `{}`", wheel.name),
+        );
         wheel_omega.push(w);
         wheel_states.push(wi);
     }
     for shaft in &topo.shafts {
-        let (phi_i, phi) = b.state(format!("phi_{}", shaft.name), format!("φ_{}", shaft.name), StateKind::ShaftTwist, "rad", format!("twist of shaft `{}`", shaft.name));
-        let c = b.param(format!("c_{}", shaft.name), shaft.stiffness, "N·m/rad", format!("stiffness of shaft `{}`", shaft.name));
-        let d = b.param(format!("d_{}", shaft.name), shaft.damping, "N·m·s/rad", format!("damping of shaft `{}`", shaft.name));
-        let u0 = b.param(format!("u0_{}", shaft.name), shaft.ratio, "1", format!("final-drive ratio behind shaft `{}`", shaft.name));
+        let (phi_i, phi) = b.state(
+            format!("phi_{}", shaft.name),
+            format!("φ_{}", shaft.name),
+            StateKind::ShaftTwist,
+            "rad",
+            format!("twist of shaft `{}`", shaft.name),
+        );
+        let c = b.param(
+            format!("c_{}", shaft.name),
+            shaft.stiffness,
+            "N·m/rad",
+            format!("stiffness of shaft `{}`", shaft.name),
+        );
+        let d = b.param(
+            format!("d_{}", shaft.name),
+            shaft.damping,
+            "N·m·s/rad",
+            format!("damping of shaft `{}`", shaft.name),
+        );
+        let u0 = b.param(
+            format!("u0_{}", shaft.name),
+            shaft.ratio,
+            "1",
+            format!("final-drive ratio behind shaft `{}`", shaft.name),
+        );
         let uw = b.g.mul(u0, wheel_omega[shaft.to]);
         let dphi = b.g.sub(omega[shaft.from], uw);
-        let dphi = b.local(format!("dphi_{}", shaft.name), dphi, "rad/s", format!("twist rate of shaft `{}`", shaft.name), Section::LoadSide);
+        let dphi = b.local(
+            format!("dphi_{}", shaft.name),
+            dphi,
+            "rad/s",
+            format!("twist rate of shaft `{}`", shaft.name),
+            Section::LoadSide,
+        );
         b.derivatives[phi_i] = Some(dphi);
         let cp = b.g.mul(c, phi);
         let dd = b.g.mul(d, dphi);
         let t = b.g.add(cp, dd);
-        let t = b.local(format!("T_{}", shaft.name), t, "N·m", format!("torque in shaft `{}`", shaft.name), Section::LoadSide);
+        let t = b.local(
+            format!("T_{}", shaft.name),
+            t,
+            "N·m",
+            format!("torque in shaft `{}`", shaft.name),
+            Section::LoadSide,
+        );
         let li = b.index_of(t);
         terms[shaft.from].push((-1.0, li));
         b.powered.push((li, shaft.from));
         wheel_drive[shaft.to].push((u0, t));
     }
     if let Some(veh) = &topo.vehicle {
-        let (v_i, v) = b.state(format!("v_{}", veh.name), format!("v_{}", veh.name), StateKind::VehicleSpeed, "m/s", "vehicle velocity".into());
-        let m = b.param(format!("m_{}", veh.name), veh.mass, "kg", "vehicle mass".into());
-        let l = b.param(format!("L_{}", veh.name), veh.wheelbase, "m", "wheelbase".into());
-        let a = b.param(format!("a_{}", veh.name), veh.cg_to_front, "m", "centre of gravity behind the front axle".into());
-        let h = b.param(format!("h_{}", veh.name), veh.cg_height, "m", "height of the centre of gravity".into());
-        let drag = b.param(format!("k_drag_{}", veh.name), veh.drag, "kg/m", "air drag factor ½·ρ·c_w·A".into());
+        let (v_i, v) = b.state(
+            format!("v_{}", veh.name),
+            format!("v_{}", veh.name),
+            StateKind::VehicleSpeed,
+            "m/s",
+            "vehicle velocity".into(),
+        );
+        let m = b.param(
+            format!("m_{}", veh.name),
+            veh.mass,
+            "kg",
+            "vehicle mass".into(),
+        );
+        let l = b.param(
+            format!("L_{}", veh.name),
+            veh.wheelbase,
+            "m",
+            "wheelbase".into(),
+        );
+        let a = b.param(
+            format!("a_{}", veh.name),
+            veh.cg_to_front,
+            "m",
+            "centre of gravity behind the front axle".into(),
+        );
+        let h = b.param(
+            format!("h_{}", veh.name),
+            veh.cg_height,
+            "m",
+            "height of the centre of gravity".into(),
+        );
+        let drag = b.param(
+            format!("k_drag_{}", veh.name),
+            veh.drag,
+            "kg/m",
+            "air drag factor ½·ρ·c_w·A".into(),
+        );
         // Tire adhesion per axle (magic formula of the longitudinal slip).
         let mut mu_tire = Vec::new();
         let mut radius = Vec::new();
         let mut rolling = Vec::new();
         for (wi, wheel) in topo.wheels.iter().enumerate() {
-            let r = b.param(format!("r_{}", wheel.name), wheel.radius, "m", format!("rolling radius of `{}`", wheel.name));
-            let f = b.param(format!("f_roll_{}", wheel.name), wheel.rolling, "1", format!("rolling-resistance coefficient of `{}`", wheel.name));
+            let r = b.param(
+                format!("r_{}", wheel.name),
+                wheel.radius,
+                "m",
+                format!("rolling radius of `{}`", wheel.name),
+            );
+            let f = b.param(
+                format!("f_roll_{}", wheel.name),
+                wheel.rolling,
+                "1",
+                format!("rolling-resistance coefficient of `{}`", wheel.name),
+            );
             let [tb, tc, td, te, tv] = wheel.tire;
-            let pb = b.param(format!("B_{}", wheel.name), tb, "1", format!("tire stiffness factor of `{}`", wheel.name));
-            let pc = b.param(format!("C_{}", wheel.name), tc, "1", format!("tire shape factor of `{}`", wheel.name));
-            let pd = b.param(format!("D_{}", wheel.name), td, "1", format!("tire peak adhesion of `{}`", wheel.name));
-            let pe = b.param(format!("E_{}", wheel.name), te, "1", format!("tire curvature factor of `{}`", wheel.name));
-            let pv = b.param(format!("v_min_{}", wheel.name), tv, "m/s", format!("slip regularisation speed of `{}`", wheel.name));
+            let pb = b.param(
+                format!("B_{}", wheel.name),
+                tb,
+                "1",
+                format!("tire stiffness factor of `{}`", wheel.name),
+            );
+            let pc = b.param(
+                format!("C_{}", wheel.name),
+                tc,
+                "1",
+                format!("tire shape factor of `{}`", wheel.name),
+            );
+            let pd = b.param(
+                format!("D_{}", wheel.name),
+                td,
+                "1",
+                format!("tire peak adhesion of `{}`", wheel.name),
+            );
+            let pe = b.param(
+                format!("E_{}", wheel.name),
+                te,
+                "1",
+                format!("tire curvature factor of `{}`", wheel.name),
+            );
+            let pv = b.param(
+                format!("v_min_{}", wheel.name),
+                tv,
+                "m/s",
+                format!("slip regularisation speed of `{}`", wheel.name),
+            );
             let wr = b.g.mul(wheel_omega[wi], r);
             let num = b.g.sub(wr, v);
             let av = b.g.abs(v);
             let den = b.g.max(av, pv);
             let s = b.g.div(num, den);
-            let s = b.local(format!("s_{}", wheel.name), s, "1", format!("longitudinal tire slip of `{}`", wheel.name), Section::LoadSide);
+            let s = b.local(
+                format!("s_{}", wheel.name),
+                s,
+                "1",
+                format!("longitudinal tire slip of `{}`", wheel.name),
+                Section::LoadSide,
+            );
             let bs = b.g.mul(pb, s);
             let at = b.g.atan(bs);
             let inner = b.g.sub(bs, at);
@@ -473,7 +763,13 @@ pub fn derive(topo: &Topology) -> Equations {
             let cat = b.g.mul(pc, at2);
             let sn = b.g.sin(cat);
             let mu = b.g.mul(pd, sn);
-            let mu = b.local(format!("mu_tire_{}", wheel.name), mu, "1", format!("tire adhesion coefficient of `{}`", wheel.name), Section::LoadSide);
+            let mu = b.local(
+                format!("mu_tire_{}", wheel.name),
+                mu,
+                "1",
+                format!("tire adhesion coefficient of `{}`", wheel.name),
+                Section::LoadSide,
+            );
             mu_tire.push(mu);
             radius.push(r);
             rolling.push((f, pv));
@@ -483,7 +779,13 @@ pub fn derive(topo: &Topology) -> Equations {
         // Drag F_w = k·v·|v|.
         let av = b.g.abs(v);
         let fw = b.g.product(&[drag, v, av]);
-        let fw = b.local(format!("F_w_{}", veh.name), fw, "N", "air drag force".into(), Section::LoadSide);
+        let fw = b.local(
+            format!("F_w_{}", veh.name),
+            fw,
+            "N",
+            "air drag force".into(),
+            Section::LoadSide,
+        );
         // Closed-form solution of the load-transfer loop:
         // v̇ = [g·(b·μ1 + a·μ2)/L − F_w/m] / (1 + h·(μ1 − μ2)/L), b = L − a.
         let bb = b.g.sub(l, a);
@@ -500,7 +802,13 @@ pub fn derive(topo: &Topology) -> Equations {
         let one = b.c(1.0);
         let den = b.g.add(one, hdl);
         let acc = b.g.div(num, den);
-        let acc = b.local(format!("a_x_{}", veh.name), acc, "m/s²", "vehicle acceleration".into(), Section::LoadSide);
+        let acc = b.local(
+            format!("a_x_{}", veh.name),
+            acc,
+            "m/s²",
+            "vehicle acceleration".into(),
+            Section::LoadSide,
+        );
         b.derivatives[v_i] = Some(acc);
         // Normal loads R_z1 = m·(g·b − a_x·h)/L, R_z2 = m·(g·a + a_x·h)/L.
         let gb = b.g.mul(g0, bb);
@@ -513,19 +821,51 @@ pub fn derive(topo: &Topology) -> Equations {
         let rz1 = b.g.div(n1, l);
         let rz2 = b.g.div(n2, l);
         let mut rz = vec![rz1; topo.wheels.len()];
-        rz[fi] = b.local(format!("R_z_{}", topo.wheels[fi].name), rz1, "N", "normal load of the front axle".into(), Section::LoadSide);
-        rz[ri] = b.local(format!("R_z_{}", topo.wheels[ri].name), rz2, "N", "normal load of the rear axle".into(), Section::LoadSide);
+        rz[fi] = b.local(
+            format!("R_z_{}", topo.wheels[fi].name),
+            rz1,
+            "N",
+            "normal load of the front axle".into(),
+            Section::LoadSide,
+        );
+        rz[ri] = b.local(
+            format!("R_z_{}", topo.wheels[ri].name),
+            rz2,
+            "N",
+            "normal load of the rear axle".into(),
+            Section::LoadSide,
+        );
         // Wheels: J_w·ω̇_w = Σ u0·T_shaft − (R_z·μ_tire + R_z·f_roll·tanh(ω·r/v_min))·r.
         for (wi, wheel) in topo.wheels.iter().enumerate() {
-            let jw = b.param(format!("J_{}", wheel.name), wheel.inertia, "kg·m²", format!("inertia of wheel `{}`", wheel.name));
+            let jw = b.param(
+                format!("J_{}", wheel.name),
+                wheel.inertia,
+                "kg·m²",
+                format!("inertia of wheel `{}`", wheel.name),
+            );
             let fx = b.g.mul(rz[wi], mu_tire[wi]);
-            let fx = b.local(format!("F_x_{}", wheel.name), fx, "N", format!("tire force of `{}`", wheel.name), Section::LoadSide);
+            let fx = b.local(
+                format!("F_x_{}", wheel.name),
+                fx,
+                "N",
+                format!("tire force of `{}`", wheel.name),
+                Section::LoadSide,
+            );
             let (f, pv) = rolling[wi];
             let wr = b.g.mul(wheel_omega[wi], radius[wi]);
             let q = b.g.div(wr, pv);
             let th = b.g.tanh(q);
             let froll = b.g.product(&[rz[wi], f, th]);
-            let froll = b.local(format!("F_roll_{}", wheel.name), froll, "N", format!("rolling resistance of `{}` (regularised at standstill)", wheel.name), Section::LoadSide);
+            let froll = b.local(
+                format!("F_roll_{}", wheel.name),
+                froll,
+                "N",
+                format!(
+                    "rolling resistance of `{}` (regularised at standstill)",
+                    wheel.name
+                ),
+                Section::LoadSide,
+            );
             let mut drive = Vec::new();
             for &(u0, t) in &wheel_drive[wi] {
                 drive.push(b.g.mul(u0, t));
@@ -565,7 +905,10 @@ pub fn derive(topo: &Topology) -> Equations {
         let name = b.locals[li].name.clone();
         let t = b.g.symbol(Symbol::Local(li));
         let p = b.g.mul(t, omega[member]);
-        let doc = format!("power of `{name}` delivered to member `{}`", topo.members[member].name);
+        let doc = format!(
+            "power of `{name}` delivered to member `{}`",
+            topo.members[member].name
+        );
         b.local(format!("P{}", &name[1..]), p, "W", doc, Section::Powers);
     }
     for se in &topo.shift_elements {
@@ -575,7 +918,13 @@ pub fn derive(topo: &Topology) -> Equations {
             let te = b.g.symbol(Symbol::Local(t));
             let sl = b.g.symbol(Symbol::Local(s));
             let p = b.g.mul(te, sl);
-            b.local(format!("P_{}", se.name), p, "W", format!("power dissipated in `{}`", se.name), Section::Powers);
+            b.local(
+                format!("P_{}", se.name),
+                p,
+                "W",
+                format!("power dissipated in `{}`", se.name),
+                Section::Powers,
+            );
         }
     }
 
@@ -621,12 +970,10 @@ impl Equations {
     pub fn expand(&mut self) -> Expanded {
         let mut inlined: Vec<Expr> = Vec::with_capacity(self.locals.len());
         for local in &self.locals {
-            let e = self
-                .graph
-                .substitute(local.expr, &mut |s| match s {
-                    Symbol::Local(i) => Some(inlined[i]),
-                    _ => None,
-                });
+            let e = self.graph.substitute(local.expr, &mut |s| match s {
+                Symbol::Local(i) => Some(inlined[i]),
+                _ => None,
+            });
             inlined.push(e);
         }
         let rhs: Vec<Expr> = self
@@ -753,6 +1100,8 @@ impl<'e> Interpreter<'e> {
     /// Every named output (local), in local order.
     pub fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<f64> {
         let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
-        self.eq.graph.eval(&self.ex.locals, &self.env(t, x, &inputs))
+        self.eq
+            .graph
+            .eval(&self.ex.locals, &self.env(t, x, &inputs))
     }
 }

@@ -88,7 +88,11 @@ pub fn compile_tokens(tokens: proc_macro2::TokenStream) -> Result<Compiled, Diag
 /// Compiles `.gear` source into a formatted Rust file (for build scripts):
 /// `Err` holds the rendered diagnostics (`file:line:col: error: …` with a
 /// caret under each span).
-pub fn generate_file(source: &str, file_name: &str, opts: &CodegenOptions) -> Result<String, String> {
+pub fn generate_file(
+    source: &str,
+    file_name: &str,
+    opts: &CodegenOptions,
+) -> Result<String, String> {
     let compiled = compile_str(source).map_err(|d| d.render(file_name, source))?;
     let tokens = compiled.generate(opts);
     codegen::format_file(&tokens, file_name)

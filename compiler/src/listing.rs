@@ -42,7 +42,7 @@ pub fn listing(eq: &Equations) -> String {
             match (i, t.sign > 0.0) {
                 (0, true) => rhs.push_str(tname),
                 (0, false) => {
-                    rhs.push_str("−");
+                    rhs.push('−');
                     rhs.push_str(tname)
                 }
                 (_, true) => {
@@ -62,7 +62,10 @@ pub fn listing(eq: &Equations) -> String {
     }
     let sections = [
         (Section::GearSets, "Gear sets (eq. (1))"),
-        (Section::Friction, "Shift elements (booster and LuGre friction)"),
+        (
+            Section::Friction,
+            "Shift elements (booster and LuGre friction)",
+        ),
         (Section::Engine, "Engine"),
         (Section::LoadSide, "Load side (shafts, wheels, vehicle)"),
         (Section::Powers, "Element powers"),

@@ -74,7 +74,8 @@ impl Profile {
         let (now, _) = self.eval(t);
         self.points.retain(|p| p.0 < t);
         self.points.push((t, now));
-        self.points.extend(points.iter().copied().filter(|p| p.0 > t));
+        self.points
+            .extend(points.iter().copied().filter(|p| p.0 > t));
     }
 }
 

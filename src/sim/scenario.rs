@@ -10,7 +10,10 @@ use std::collections::BTreeMap;
 pub const BUILT_IN: [(&str, &str); 3] = [
     ("take-off", include_str!("../../scenarios/take-off.toml")),
     ("shift-4-5", include_str!("../../scenarios/shift-4-5.toml")),
-    ("full-throttle", include_str!("../../scenarios/full-throttle.toml")),
+    (
+        "full-throttle",
+        include_str!("../../scenarios/full-throttle.toml"),
+    ),
 ];
 
 /// A scenario file that could not be used: which file, which key, what was
@@ -156,7 +159,8 @@ impl Scenario {
             file: file.to_string(),
             message,
         };
-        let scenario: Scenario = toml::from_str(text).map_err(|e| err(describe_toml_error(text, &e)))?;
+        let scenario: Scenario =
+            toml::from_str(text).map_err(|e| err(describe_toml_error(text, &e)))?;
         scenario.validate().map_err(err)?;
         Ok(scenario)
     }
@@ -169,7 +173,11 @@ impl Scenario {
                 file: format!("scenario `{name}`"),
                 message: format!(
                     "no such built-in scenario; expected one of {}",
-                    BUILT_IN.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+                    BUILT_IN
+                        .iter()
+                        .map(|(n, _)| format!("`{n}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             }),
         }
@@ -219,7 +227,9 @@ fn positive(key: &str, v: f64) -> Result<(), String> {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
-        Err(format!("key `{key}`: expected a positive number, found {v}"))
+        Err(format!(
+            "key `{key}`: expected a positive number, found {v}"
+        ))
     }
 }
 
@@ -273,26 +283,35 @@ mod tests {
 
     #[test]
     fn unknown_key_names_file_line_and_key() {
-        let e = Scenario::from_toml("s.toml", "name = \"x\"\nduration = 1\nspeed = 3\n[initial]\nengaged = []\n")
-            .unwrap_err()
-            .to_string();
+        let e = Scenario::from_toml(
+            "s.toml",
+            "name = \"x\"\nduration = 1\nspeed = 3\n[initial]\nengaged = []\n",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.starts_with("s.toml: line 3"), "{e}");
         assert!(e.contains("speed"), "{e}");
     }
 
     #[test]
     fn wrong_type_is_reported_with_the_key() {
-        let e = Scenario::from_toml("s.toml", "name = \"x\"\nduration = \"long\"\n[initial]\nengaged = []\n")
-            .unwrap_err()
-            .to_string();
+        let e = Scenario::from_toml(
+            "s.toml",
+            "name = \"x\"\nduration = \"long\"\n[initial]\nengaged = []\n",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("line 2"), "{e}");
     }
 
     #[test]
     fn negative_duration_is_rejected() {
-        let e = Scenario::from_toml("s.toml", "name = \"x\"\nduration = -1\n[initial]\nengaged = []\n")
-            .unwrap_err()
-            .to_string();
+        let e = Scenario::from_toml(
+            "s.toml",
+            "name = \"x\"\nduration = -1\n[initial]\nengaged = []\n",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("`duration`") && e.contains("positive"), "{e}");
     }
 }
