@@ -2,4 +2,10 @@
 //! shift controller and results.
 
 pub mod profile;
+pub mod results;
+pub mod run;
+
+pub use results::{Column, Event, Results, RunStats};
+pub use run::{SimError, simulate};
+pub use scenario::Scenario;
 pub mod scenario;
