@@ -34,7 +34,7 @@ fn main() {
                 continue;
             }
         };
-        match orrery_compiler::generate_file(&source, &display, &opts) {
+        match orrery_compiler::generate_file(&source, &display, &opts, true) {
             Ok(code) => {
                 let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
                 let file = out_dir.join(format!("{stem}.rs"));

@@ -11,7 +11,7 @@ fn main() {
         process::exit(1)
     });
     let opts = orrery_compiler::CodegenOptions::default();
-    let code = orrery_compiler::generate_file(&source, "models/nine_speed.gear", &opts)
+    let code = orrery_compiler::generate_file(&source, "models/nine_speed.gear", &opts, false)
         .unwrap_or_else(|e| {
             eprintln!("{e}");
             process::exit(1)

@@ -24,6 +24,7 @@ fn random_point(rng: &mut Rng, kinds: &[StateKind]) -> ([f64; N], [f64; M]) {
             StateKind::ShaftTwist => rng.uniform(-0.2, 0.2),
             StateKind::WheelSpeed => rng.uniform(0.0, 120.0),
             StateKind::VehicleSpeed => rng.uniform(0.0, 45.0),
+            StateKind::Energy => rng.uniform(0.0, 1e5),
         };
     }
     let mut u = [0.0; M];
@@ -54,6 +55,7 @@ fn typical_scale(kind: StateKind) -> f64 {
         StateKind::ShaftTwist => 0.1,
         StateKind::WheelSpeed => 50.0,
         StateKind::VehicleSpeed => 20.0,
+        StateKind::Energy => 1e4,
     }
 }
 

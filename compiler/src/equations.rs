@@ -40,6 +40,8 @@ pub enum StateKind {
     WheelSpeed,
     /// Vehicle velocity, m/s.
     VehicleSpeed,
+    /// An energy-audit quadrature ∫P dt, J (see [`derive_audited`]).
+    Energy,
 }
 
 /// A state variable x_i.
@@ -94,6 +96,8 @@ pub enum Section {
     LoadSide,
     /// Element powers.
     Powers,
+    /// Energy-audit power channels.
+    Audit,
 }
 
 /// A named intermediate quantity (also a named output).
@@ -1104,4 +1108,116 @@ impl<'e> Interpreter<'e> {
             .graph
             .eval(&self.ex.locals, &self.env(t, x, &inputs))
     }
+}
+
+/// The energy channels of [`derive_audited`], in state order:
+/// (state name, local name of its power, description).
+pub const AUDIT_CHANNELS: [(&str, &str); 8] = [
+    ("W_engine", "engine work"),
+    ("W_clutches", "work dissipated in the clutches and brakes (∫T_FC·ω_slip)"),
+    ("W_gear_dampers", "work dissipated in the gear-set dampers (∫d·Δω²)"),
+    ("W_shaft_dampers", "work dissipated in the shaft dampers (∫d·φ̇²)"),
+    ("W_tire_slip", "work dissipated by tire slip (∫F_x·(ω·r − v))"),
+    ("W_rolling", "work taken by rolling resistance (∫F_roll·ω·r)"),
+    ("W_drag", "work taken by air drag (∫F_w·v)"),
+    ("W_loads", "work taken by viscous loads (∫T·ω)"),
+];
+
+/// [`derive`] plus eight quadrature states that integrate the engine work and
+/// every dissipation channel, so that an energy balance
+///
+/// W_engine = ΔE_kin + ΔE_spring + W_clutches + W_gear_dampers + W_shaft_dampers
+///            + W_tire_slip + W_rolling + W_drag + W_loads
+///
+/// can be checked to the integrator's tolerance rather than to a quadrature
+/// of samples. The balance is an identity of the equations (each gear set's
+/// ports deliver −T_comp·Δω, each clutch −T·ω_slip, each shaft −T·φ̇), so its
+/// residual measures integration error alone. The quadratures feed back into
+/// nothing; their Jacobian rows are exact.
+pub fn derive_audited(topo: &Topology) -> Equations {
+    let mut eq = derive(topo);
+    let name = format!("{}Audit", eq.name);
+    eq.name = name;
+    let local = |eq: &Equations, n: &str| eq.local_index(n);
+    let mut channels: Vec<Vec<Expr>> = vec![Vec::new(); AUDIT_CHANNELS.len()];
+    let sym = |eq: &mut Equations, s: Symbol| eq.graph.symbol(s);
+    // Engine.
+    if let Some(engine) = &topo.engine {
+        if let Some(i) = local(&eq, &format!("P_{}", topo.members[engine.member].name)) {
+            channels[0].push(sym(&mut eq, Symbol::Local(i)));
+        }
+    }
+    // Clutches.
+    for se in &topo.shift_elements {
+        if let Some(i) = local(&eq, &format!("P_{}", se.name)) {
+            channels[1].push(sym(&mut eq, Symbol::Local(i)));
+        }
+    }
+    let param = |eq: &Equations, n: &str| eq.params.iter().position(|p| p.name == n);
+    // Gear-set dampers d·Δω².
+    for set in &topo.gearsets {
+        if let (Some(d), Some(w)) = (param(&eq, &format!("d_{}", set.name)), local(&eq, &format!("dw_{}", set.name))) {
+            let d = sym(&mut eq, Symbol::Param(d));
+            let w = sym(&mut eq, Symbol::Local(w));
+            let w2 = eq.graph.powi(w, 2);
+            channels[2].push(eq.graph.mul(d, w2));
+        }
+    }
+    // Shaft dampers d·φ̇².
+    for shaft in &topo.shafts {
+        if let (Some(d), Some(w)) = (param(&eq, &format!("d_{}", shaft.name)), local(&eq, &format!("dphi_{}", shaft.name))) {
+            let d = sym(&mut eq, Symbol::Param(d));
+            let w = sym(&mut eq, Symbol::Local(w));
+            let w2 = eq.graph.powi(w, 2);
+            channels[3].push(eq.graph.mul(d, w2));
+        }
+    }
+    // Tires, rolling resistance, drag.
+    if let Some(veh) = &topo.vehicle {
+        let v = eq.state_index(&format!("v_{}", veh.name)).map(|i| sym(&mut eq, Symbol::State(i)));
+        for wheel in &topo.wheels {
+            let w = eq.state_index(&format!("omega_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::State(i)));
+            let r = param(&eq, &format!("r_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Param(i)));
+            let fx = local(&eq, &format!("F_x_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Local(i)));
+            let fr = local(&eq, &format!("F_roll_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Local(i)));
+            if let (Some(v), Some(w), Some(r), Some(fx), Some(fr)) = (v, w, r, fx, fr) {
+                let wr = eq.graph.mul(w, r);
+                let sl = eq.graph.sub(wr, v);
+                channels[4].push(eq.graph.mul(fx, sl));
+                channels[5].push(eq.graph.mul(fr, wr));
+            }
+        }
+        if let (Some(v), Some(fw)) = (v, local(&eq, &format!("F_w_{}", veh.name))) {
+            let fw = sym(&mut eq, Symbol::Local(fw));
+            channels[6].push(eq.graph.mul(fw, v));
+        }
+    }
+    // Viscous loads.
+    for load in &topo.loads {
+        if let Some(i) = local(&eq, &format!("P_{}", load.name)) {
+            channels[7].push(sym(&mut eq, Symbol::Local(i)));
+        }
+    }
+    for ((state, doc), terms) in AUDIT_CHANNELS.iter().zip(channels) {
+        let power = eq.graph.sum(&terms);
+        let li = eq.locals.len();
+        let pname = format!("P_audit{}", &state[1..]);
+        eq.locals.push(Local {
+            name: pname,
+            expr: power,
+            unit: "W",
+            doc: format!("power of the energy-audit channel: {doc}"),
+            section: Section::Audit,
+        });
+        let p = eq.graph.symbol(Symbol::Local(li));
+        eq.states.push(StateVar {
+            name: (*state).to_string(),
+            display: (*state).to_string(),
+            kind: StateKind::Energy,
+            unit: "J",
+            doc: (*doc).to_string(),
+        });
+        eq.derivatives.push(p);
+    }
+    eq
 }

@@ -57,6 +57,19 @@ impl Compiled {
         )
     }
 
+    /// The same model with the energy-audit quadratures of
+    /// [`equations::derive_audited`] (a second model, `<Name>Audit`).
+    pub fn audited(&self) -> Compiled {
+        let mut equations = equations::derive_audited(&self.topology);
+        let expanded = equations.expand();
+        Compiled {
+            docs: self.docs.clone(),
+            topology: self.topology.clone(),
+            equations,
+            expanded,
+        }
+    }
+
     /// An interpreter over the same DAG as the generated code.
     pub fn interpreter(&self) -> equations::Interpreter<'_> {
         equations::Interpreter::new(&self.equations, &self.expanded)
@@ -87,14 +100,19 @@ pub fn compile_tokens(tokens: proc_macro2::TokenStream) -> Result<Compiled, Diag
 
 /// Compiles `.gear` source into a formatted Rust file (for build scripts):
 /// `Err` holds the rendered diagnostics (`file:line:col: error: …` with a
-/// caret under each span).
+/// caret under each span). With `audit`, the file also holds the
+/// energy-audit variant of the model (see [`Compiled::audited`]).
 pub fn generate_file(
     source: &str,
     file_name: &str,
     opts: &CodegenOptions,
+    audit: bool,
 ) -> Result<String, String> {
     let compiled = compile_str(source).map_err(|d| d.render(file_name, source))?;
-    let tokens = compiled.generate(opts);
+    let mut tokens = compiled.generate(opts);
+    if audit {
+        tokens.extend(compiled.audited().generate(opts));
+    }
     codegen::format_file(&tokens, file_name)
         .map_err(|e| format!("{file_name}: internal error: generated code does not parse: {e}"))
 }

@@ -69,6 +69,7 @@ pub fn listing(eq: &Equations) -> String {
         (Section::Engine, "Engine"),
         (Section::LoadSide, "Load side (shafts, wheels, vehicle)"),
         (Section::Powers, "Element powers"),
+        (Section::Audit, "Energy audit"),
     ];
     for (section, title) in sections {
         let locals: Vec<_> = eq.locals.iter().filter(|l| l.section == section).collect();
@@ -102,5 +103,6 @@ fn state_section(eq: &Equations, i: usize) -> Option<Section> {
         GearSetTwist => Some(Section::GearSets),
         FrictionState | Pressure => Some(Section::Friction),
         ShaftTwist | WheelSpeed | VehicleSpeed => Some(Section::LoadSide),
+        Energy => Some(Section::Audit),
     }
 }

@@ -1,6 +1,7 @@
 //! Simulation of the paper's vehicle model: scenarios, input profiles, the
 //! shift controller and results.
 
+pub mod inputs;
 pub mod profile;
 pub mod results;
 pub mod run;
