@@ -23,7 +23,9 @@ fn main() {
     for e in &results.events {
         println!("{:8.4} s  {:<12} {}", e.t, e.kind, e.detail);
     }
-    let cols = ["rpm_in", "rpm_out", "v_kmh", "p_FC1", "mu_FC1", "T_FC1", "slip_FC1", "T_in", "gear"];
+    let cols = [
+        "rpm_in", "rpm_out", "v_kmh", "p_FC1", "mu_FC1", "T_FC1", "slip_FC1", "T_in", "gear",
+    ];
     println!("{:>8} {}", "t", cols.map(|c| format!("{c:>12}")).join(""));
     let t = results.time();
     let step = (results.len() / 30).max(1);

@@ -1114,11 +1114,26 @@ impl<'e> Interpreter<'e> {
 /// (state name, local name of its power, description).
 pub const AUDIT_CHANNELS: [(&str, &str); 8] = [
     ("W_engine", "engine work"),
-    ("W_clutches", "work dissipated in the clutches and brakes (∫T_FC·ω_slip)"),
-    ("W_gear_dampers", "work dissipated in the gear-set dampers (∫d·Δω²)"),
-    ("W_shaft_dampers", "work dissipated in the shaft dampers (∫d·φ̇²)"),
-    ("W_tire_slip", "work dissipated by tire slip (∫F_x·(ω·r − v))"),
-    ("W_rolling", "work taken by rolling resistance (∫F_roll·ω·r)"),
+    (
+        "W_clutches",
+        "work dissipated in the clutches and brakes (∫T_FC·ω_slip)",
+    ),
+    (
+        "W_gear_dampers",
+        "work dissipated in the gear-set dampers (∫d·Δω²)",
+    ),
+    (
+        "W_shaft_dampers",
+        "work dissipated in the shaft dampers (∫d·φ̇²)",
+    ),
+    (
+        "W_tire_slip",
+        "work dissipated by tire slip (∫F_x·(ω·r − v))",
+    ),
+    (
+        "W_rolling",
+        "work taken by rolling resistance (∫F_roll·ω·r)",
+    ),
     ("W_drag", "work taken by air drag (∫F_w·v)"),
     ("W_loads", "work taken by viscous loads (∫T·ω)"),
 ];
@@ -1156,7 +1171,10 @@ pub fn derive_audited(topo: &Topology) -> Equations {
     let param = |eq: &Equations, n: &str| eq.params.iter().position(|p| p.name == n);
     // Gear-set dampers d·Δω².
     for set in &topo.gearsets {
-        if let (Some(d), Some(w)) = (param(&eq, &format!("d_{}", set.name)), local(&eq, &format!("dw_{}", set.name))) {
+        if let (Some(d), Some(w)) = (
+            param(&eq, &format!("d_{}", set.name)),
+            local(&eq, &format!("dw_{}", set.name)),
+        ) {
             let d = sym(&mut eq, Symbol::Param(d));
             let w = sym(&mut eq, Symbol::Local(w));
             let w2 = eq.graph.powi(w, 2);
@@ -1165,7 +1183,10 @@ pub fn derive_audited(topo: &Topology) -> Equations {
     }
     // Shaft dampers d·φ̇².
     for shaft in &topo.shafts {
-        if let (Some(d), Some(w)) = (param(&eq, &format!("d_{}", shaft.name)), local(&eq, &format!("dphi_{}", shaft.name))) {
+        if let (Some(d), Some(w)) = (
+            param(&eq, &format!("d_{}", shaft.name)),
+            local(&eq, &format!("dphi_{}", shaft.name)),
+        ) {
             let d = sym(&mut eq, Symbol::Param(d));
             let w = sym(&mut eq, Symbol::Local(w));
             let w2 = eq.graph.powi(w, 2);
@@ -1174,12 +1195,19 @@ pub fn derive_audited(topo: &Topology) -> Equations {
     }
     // Tires, rolling resistance, drag.
     if let Some(veh) = &topo.vehicle {
-        let v = eq.state_index(&format!("v_{}", veh.name)).map(|i| sym(&mut eq, Symbol::State(i)));
+        let v = eq
+            .state_index(&format!("v_{}", veh.name))
+            .map(|i| sym(&mut eq, Symbol::State(i)));
         for wheel in &topo.wheels {
-            let w = eq.state_index(&format!("omega_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::State(i)));
-            let r = param(&eq, &format!("r_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Param(i)));
-            let fx = local(&eq, &format!("F_x_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Local(i)));
-            let fr = local(&eq, &format!("F_roll_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Local(i)));
+            let w = eq
+                .state_index(&format!("omega_{}", wheel.name))
+                .map(|i| sym(&mut eq, Symbol::State(i)));
+            let r =
+                param(&eq, &format!("r_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Param(i)));
+            let fx =
+                local(&eq, &format!("F_x_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Local(i)));
+            let fr = local(&eq, &format!("F_roll_{}", wheel.name))
+                .map(|i| sym(&mut eq, Symbol::Local(i)));
             if let (Some(v), Some(w), Some(r), Some(fx), Some(fr)) = (v, w, r, fx, fr) {
                 let wr = eq.graph.mul(w, r);
                 let sl = eq.graph.sub(wr, v);

@@ -81,14 +81,21 @@ fn shift_index(topo: &Topology, scenario: &Scenario, name: &str) -> Result<usize
         scenario: scenario.name.clone(),
         message: format!(
             "unknown shift element `{name}`; the model has {}",
-            topo.shift_elements.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ")
+            topo.shift_elements
+                .iter()
+                .map(|s| s.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     })
 }
 
 /// The gear called `name` and its engaged elements.
 pub fn gear_elements(topo: &Topology, name: &str) -> Option<Vec<usize>> {
-    topo.gears.iter().find(|g| g.name == name).map(|g| g.elements.clone())
+    topo.gears
+        .iter()
+        .find(|g| g.name == name)
+        .map(|g| g.elements.clone())
 }
 
 fn bar_points(points: &[[f64; 2]]) -> Vec<(f64, f64)> {
@@ -104,7 +111,8 @@ fn build_inputs(topo: &Topology, sc: &Scenario) -> Result<ProfileInputs<M>, SimE
     let mut profiles: [Profile; M] = std::array::from_fn(|_| Profile::constant(0.0));
     if !sc.throttle.is_empty() {
         profiles[model::input::throttle] =
-            Profile::new(sc.throttle.iter().map(|p| (p[0], p[1])).collect()).map_err(|e| err(format!("key `throttle`: {e}")))?;
+            Profile::new(sc.throttle.iter().map(|p| (p[0], p[1])).collect())
+                .map_err(|e| err(format!("key `throttle`: {e}")))?;
     }
     for name in &sc.initial.engaged {
         let e = shift_index(topo, sc, name)?;
@@ -112,7 +120,8 @@ fn build_inputs(topo: &Topology, sc: &Scenario) -> Result<ProfileInputs<M>, SimE
     }
     for (name, points) in &sc.pressure {
         let e = shift_index(topo, sc, name)?;
-        profiles[1 + e] = Profile::new(bar_points(points)).map_err(|m| err(format!("key `pressure.{name}`: {m}")))?;
+        profiles[1 + e] = Profile::new(bar_points(points))
+            .map_err(|m| err(format!("key `pressure.{name}`: {m}")))?;
     }
     Ok(ProfileInputs { profiles })
 }
@@ -120,7 +129,11 @@ fn build_inputs(topo: &Topology, sc: &Scenario) -> Result<ProfileInputs<M>, SimE
 /// Member speeds satisfying the gear-set relations and the engaged
 /// elements, with the given members' speeds fixed (least squares; an
 /// inconsistent or under-determined set is an error).
-fn kinematic_speeds(topo: &Topology, engaged: &[usize], fixed: &[(usize, f64)]) -> Result<Vec<f64>, String> {
+fn kinematic_speeds(
+    topo: &Topology,
+    engaged: &[usize],
+    fixed: &[(usize, f64)],
+) -> Result<Vec<f64>, String> {
     let n = topo.members.len();
     let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
     for set in &topo.gearsets {
@@ -148,7 +161,11 @@ fn kinematic_speeds(topo: &Topology, engaged: &[usize], fixed: &[(usize, f64)]) 
     let b = nalgebra::DVector::from_iterator(rows.len(), rows.iter().map(|r| r.1));
     let svd = a.clone().svd(true, true);
     let smax = svd.singular_values.max();
-    let rank = svd.singular_values.iter().filter(|&&s| s > 1e-9 * smax).count();
+    let rank = svd
+        .singular_values
+        .iter()
+        .filter(|&&s| s > 1e-9 * smax)
+        .count();
     if rank < n {
         return Err(format!(
             "the initial speeds are not determined: {} degree(s) of freedom left; engage more elements or give both `engine_rpm` and `vehicle_kmh`",
@@ -189,7 +206,7 @@ fn initial_state(topo: &Topology, sc: &Scenario, sys: &Model) -> Result<[f64; N]
             fixed.push((topo.input, rpm * std::f64::consts::PI / 30.0));
         }
     }
-    if !is_gear || v > 0.0 || sc.initial.engine_rpm.is_none() {
+    if !is_gear || v != 0.0 || sc.initial.engine_rpm.is_none() {
         fixed.push((out, w_out));
     }
     let speeds = kinematic_speeds(topo, &engaged, &fixed).map_err(err)?;
@@ -204,19 +221,48 @@ fn initial_state(topo: &Topology, sc: &Scenario, sys: &Model) -> Result<[f64; N]
     let mut du = [0.0; M];
     orrery_runtime::InputSignals::eval(&sys.inputs, 0.0, &mut u, &mut du);
     for (e, se) in topo.shift_elements.iter().enumerate() {
-        let pi = STATE_NAMES.iter().position(|s| *s == format!("p_{}", se.name));
+        let pi = STATE_NAMES
+            .iter()
+            .position(|s| *s == format!("p_{}", se.name));
         if let Some(pi) = pi {
             x[pi] = u[1 + e];
         }
     }
+    // Elements slipping at the start carry the steady bristle state of their
+    // slip, z = sign(ω_slip)·μ_fs(|ω_slip|)/σ0 (ż = 0): the friction
+    // coefficient starts on the curve instead of at σ1·ω_slip.
+    for (e, se) in topo.shift_elements.iter().enumerate() {
+        if engaged.contains(&e) {
+            continue;
+        }
+        let slip = se.from.map_or(0.0, |f| x[f]) - x[se.to];
+        let fr = &topo.frictions[se.friction];
+        let xs: Vec<f64> = fr.curve.iter().map(|q| q.0).collect();
+        let ys: Vec<f64> = fr.curve.iter().map(|q| q.1).collect();
+        let mut ms = vec![0.0; xs.len()];
+        orrery_runtime::math::pchip_slopes(&xs, &ys, &mut ms);
+        let mu = orrery_runtime::math::pchip(&xs, &ys, &ms, slip.abs());
+        if let Some(zi) = STATE_NAMES
+            .iter()
+            .position(|n| *n == format!("z_{}", se.name))
+        {
+            x[zi] = if slip == 0.0 {
+                0.0
+            } else {
+                slip.signum() * mu / fr.sigma0
+            };
+        }
+    }
     // Static pre-load in a gear: per unit input torque × the engine torque now.
-    if is_gear && v > 0.0 {
+    if is_gear && v != 0.0 {
         if let Some(st) = orrery_compiler::analysis::statics(topo, &engaged) {
             let outputs = sys.outputs(0.0, &x);
             let t_in = outputs.T_in;
             for (s, set) in topo.gearsets.iter().enumerate() {
                 let comp = set.compliant_port();
-                let theta = STATE_NAMES.iter().position(|n| *n == format!("theta_{}", set.name));
+                let theta = STATE_NAMES
+                    .iter()
+                    .position(|n| *n == format!("theta_{}", set.name));
                 if let Some(ti) = theta {
                     x[ti] = st.gearset_torques[s][comp] * t_in / set.stiffness;
                 }
@@ -225,7 +271,9 @@ fn initial_state(topo: &Topology, sc: &Scenario, sys: &Model) -> Result<[f64; N]
                 let se = &topo.shift_elements[e];
                 let fr = &topo.frictions[se.friction];
                 let f_n = (u[1 + e] * se.piston - se.spring).max(0.0);
-                let zi = STATE_NAMES.iter().position(|n| *n == format!("z_{}", se.name));
+                let zi = STATE_NAMES
+                    .iter()
+                    .position(|n| *n == format!("z_{}", se.name));
                 if let (Some(zi), true) = (zi, f_n > 0.0) {
                     let mu = torque * t_in / (f_n * se.radius * se.plates);
                     x[zi] = mu / fr.sigma0;
@@ -252,13 +300,22 @@ fn columns() -> Vec<Column> {
     }));
     cols.extend(model::INPUT_NAMES.iter().map(|n| Column {
         name: (*n).into(),
-        unit: if *n == "throttle" { "1".into() } else { "Pa".into() },
+        unit: if *n == "throttle" {
+            "1".into()
+        } else {
+            "Pa".into()
+        },
     }));
     cols.extend(OUTPUT_NAMES.iter().zip(OUTPUT_UNITS).map(|(n, u)| Column {
         name: (*n).into(),
         unit: u.into(),
     }));
-    for (n, u) in [("rpm_in", "rpm"), ("rpm_out", "rpm"), ("v_kmh", "km/h"), ("gear", "1")] {
+    for (n, u) in [
+        ("rpm_in", "rpm"),
+        ("rpm_out", "rpm"),
+        ("v_kmh", "km/h"),
+        ("gear", "1"),
+    ] {
         cols.push(Column {
             name: n.into(),
             unit: u.into(),
@@ -308,8 +365,12 @@ fn gear_number(gear: &Option<String>) -> f64 {
 impl Recorder<'_> {
     fn slip_and_force(&self, out: &[f64], e: usize) -> (f64, f64) {
         let name = &self.topo.shift_elements[e].name;
-        let slip = OUTPUT_NAMES.iter().position(|n| *n == format!("slip_{name}"));
-        let force = OUTPUT_NAMES.iter().position(|n| *n == format!("F_N_{name}"));
+        let slip = OUTPUT_NAMES
+            .iter()
+            .position(|n| *n == format!("slip_{name}"));
+        let force = OUTPUT_NAMES
+            .iter()
+            .position(|n| *n == format!("F_N_{name}"));
         match (slip, force) {
             (Some(s), Some(f)) => (out[s], out[f]),
             _ => (f64::NAN, 0.0),
@@ -407,24 +468,46 @@ impl Observer<Model, N> for Recorder<'_> {
             }
             return;
         }
-        let Some(gear) = self.gear.clone() else { return };
+        let Some(gear) = self.gear.clone() else {
+            return;
+        };
         let rpm = x[model::state::omega_in] * 30.0 / std::f64::consts::PI;
         let pos = c.order.iter().position(|g| *g == gear);
         let top = c.order.iter().position(|g| *g == c.top_gear);
-        let (Some(pos), Some(top)) = (pos, top) else { return };
+        let (Some(pos), Some(top)) = (pos, top) else {
+            return;
+        };
         // Wait until any launch element has locked: every element of the
         // current gear holds.
-        let all_locked = gear_elements(self.topo, &gear).is_some_and(|els| els.iter().all(|&e| self.locked[e]));
-        if pos >= top || rpm < c.upshift_rpm || t < self.last_shift_end + c.settle || !all_locked {
+        let all_locked =
+            gear_elements(self.topo, &gear).is_some_and(|els| els.iter().all(|&e| self.locked[e]));
+        if pos >= top
+            || rpm < c.upshift_rpm.at(pos)
+            || t < self.last_shift_end + c.settle
+            || !all_locked
+        {
             return;
         }
         let next = c.order[pos + 1].clone();
-        let (Some(now_els), Some(next_els)) = (gear_elements(self.topo, &gear), gear_elements(self.topo, &next)) else {
+        let (Some(now_els), Some(next_els)) = (
+            gear_elements(self.topo, &gear),
+            gear_elements(self.topo, &next),
+        ) else {
             return;
         };
-        let off: Vec<usize> = now_els.iter().copied().filter(|e| !next_els.contains(e)).collect();
-        let on: Vec<usize> = next_els.iter().copied().filter(|e| !now_els.contains(e)).collect();
-        let shifted = |pts: &[[f64; 2]]| -> Vec<(f64, f64)> { pts.iter().map(|p| (t + p[0], p[1] * 1e5)).collect() };
+        let off: Vec<usize> = now_els
+            .iter()
+            .copied()
+            .filter(|e| !next_els.contains(e))
+            .collect();
+        let on: Vec<usize> = next_els
+            .iter()
+            .copied()
+            .filter(|e| !now_els.contains(e))
+            .collect();
+        let shifted = |pts: &[[f64; 2]]| -> Vec<(f64, f64)> {
+            pts.iter().map(|p| (t + p[0], p[1] * 1e5)).collect()
+        };
         for &e in &off {
             sys.inputs.profiles[1 + e].rebase(t, &shifted(&c.off_going));
         }
@@ -432,12 +515,21 @@ impl Observer<Model, N> for Recorder<'_> {
             sys.inputs.profiles[1 + e].rebase(t, &shifted(&c.on_coming));
         }
         self.mirror.inputs = sys.inputs.clone();
-        let name = |v: &[usize]| v.iter().map(|&e| self.topo.shift_elements[e].name.clone()).collect::<Vec<_>>().join(" ");
+        let name = |v: &[usize]| {
+            v.iter()
+                .map(|&e| self.topo.shift_elements[e].name.clone())
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
         self.events.push(Event {
             t,
             kind: "shift_start".into(),
             subject: next.clone(),
-            detail: format!("shift {gear} → {next}: {} off, {} on at {rpm:.0} rpm", name(&off), name(&on)),
+            detail: format!(
+                "shift {gear} → {next}: {} off, {} on at {rpm:.0} rpm",
+                name(&off),
+                name(&on)
+            ),
         });
         self.shift = Some(Shift {
             from: gear,
@@ -483,7 +575,11 @@ pub fn simulate(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<Re
                 scenario: scenario.name.clone(),
                 message: format!(
                     "unknown gear `{g}`; the shift matrix has {}",
-                    topo.gears.iter().map(|g| g.name.as_str()).collect::<Vec<_>>().join(", ")
+                    topo.gears
+                        .iter()
+                        .map(|g| g.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             });
         }

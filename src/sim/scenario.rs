@@ -129,8 +129,9 @@ pub struct Controller {
     /// Control period, s.
     #[serde(default = "default_period")]
     pub period: f64,
-    /// Engine speed that triggers an upshift, rpm.
-    pub upshift_rpm: f64,
+    /// Engine speed that triggers an upshift, rpm: one number for every
+    /// gear, or one per upshift (`order[i]` → `order[i+1]`).
+    pub upshift_rpm: UpshiftRpm,
     /// Highest gear to shift into.
     pub top_gear: String,
     /// Gear order, lowest first (the shift matrix's forward gears).
@@ -142,6 +143,26 @@ pub struct Controller {
     /// No upshift within this time after the previous one ended, s.
     #[serde(default = "default_settle")]
     pub settle: f64,
+}
+
+/// The upshift speeds of a [`Controller`].
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum UpshiftRpm {
+    /// The same engine speed for every upshift.
+    One(f64),
+    /// One engine speed per upshift.
+    PerGear(Vec<f64>),
+}
+
+impl UpshiftRpm {
+    /// The engine speed that triggers the upshift out of `order[i]`.
+    pub fn at(&self, i: usize) -> f64 {
+        match self {
+            UpshiftRpm::One(v) => *v,
+            UpshiftRpm::PerGear(v) => v.get(i).copied().unwrap_or(f64::INFINITY),
+        }
+    }
 }
 
 fn default_period() -> f64 {
@@ -206,7 +227,21 @@ impl Scenario {
         }
         if let Some(c) = &self.controller {
             positive("controller.period", c.period)?;
-            positive("controller.upshift_rpm", c.upshift_rpm)?;
+            match &c.upshift_rpm {
+                UpshiftRpm::One(v) => positive("controller.upshift_rpm", *v)?,
+                UpshiftRpm::PerGear(v) => {
+                    if v.len() + 1 != c.order.len() {
+                        return Err(format!(
+                            "key `controller.upshift_rpm`: expected one speed per upshift ({}), found {}",
+                            c.order.len().saturating_sub(1),
+                            v.len()
+                        ));
+                    }
+                    for &r in v {
+                        positive("controller.upshift_rpm", r)?;
+                    }
+                }
+            }
             profile_points("controller.off_going", &c.off_going, 0.0, 1000.0)?;
             profile_points("controller.on_coming", &c.on_coming, 0.0, 1000.0)?;
             if !c.order.contains(&c.top_gear) {

@@ -7,6 +7,7 @@
 //!   degree-of-freedom errors ([`gear_diagnostics`]);
 //! - [`statics`](mod@statics): system (2) at steady speed (J·ω̇ = 0), the torque of every
 //!   gear-set element and shift element per unit input torque;
+//! - [`sizing`](mod@sizing): clutch capacities against the largest static torques;
 //! - [`powerflow`](mod@powerflow): port powers, and the power-flow graph with its splits,
 //!   merges and circulation loops (the paper's Fig. 4).
 //!
@@ -17,12 +18,14 @@
 pub mod kinematics;
 mod linalg;
 pub mod powerflow;
+pub mod sizing;
 pub mod statics;
 
 pub use kinematics::{
     GearKinematics, GearRatio, MAX_COMBINATIONS, gear_diagnostics, kinematics, ratio_table,
 };
 pub use powerflow::{PortPower, PowerFlow, power_flow, static_port_powers};
+pub use sizing::{ElementSizing, clutch_sizing};
 pub use statics::{Statics, statics};
 
 #[cfg(test)]
