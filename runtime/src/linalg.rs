@@ -5,6 +5,13 @@
 //! where P applies the swaps `piv[0]`, `piv[1]`, … in order. Row-major
 //! storage keeps the elimination's inner loop contiguous. No heap, no
 //! panics for any input (a zero or non-finite pivot is reported instead).
+//!
+//! Why not nalgebra's `SMatrix::lu`: the generated Jacobians arrive as
+//! row-major `[[f64; N]; N]` and are mostly zeros (the nine-speed model has
+//! 315 structural non-zeros of 961); this elimination skips zero
+//! multipliers, which a dense library LU does not, reports the column of a
+//! zero pivot for the `Singular` error, and needs no conversion to
+//! column-major storage.
 
 use crate::math::{abs, is_finite};
 
