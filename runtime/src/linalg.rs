@@ -8,7 +8,7 @@
 //!
 //! Why not nalgebra's `SMatrix::lu`: the generated Jacobians arrive as
 //! row-major `[[f64; N]; N]` and are mostly zeros (the nine-speed model has
-//! 315 structural non-zeros of 961); this elimination skips zero
+//! 120 structural non-zeros of 841); this elimination skips zero
 //! multipliers, which a dense library LU does not, reports the column of a
 //! zero pivot for the `Singular` error, and needs no conversion to
 //! column-major storage.
