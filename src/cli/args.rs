@@ -1,0 +1,140 @@
+//! The command-line grammar (clap derive). Every subcommand and option is
+//! documented here; `orrery help <command>` shows it.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Symbolic model compiler and simulator for multispeed planetary
+/// transmissions.
+#[derive(Debug, Parser)]
+#[command(
+    name = "orrery",
+    version,
+    about,
+    long_about = "Symbolic model compiler and simulator for multispeed planetary transmissions.\n\n\
+        A MODEL is a path to a `.gear` file or the name of a built-in model \
+        (`nine-speed`, `simpson`).\n\n\
+        Exit status: 0 on success, 1 when the input is wrong (missing or \
+        unreadable file, model errors, unknown names, unwritable output), \
+        2 for a usage error.",
+    after_help = "Examples:\n  \
+        orrery ratios models/nine_speed.gear\n  \
+        orrery statics models/nine_speed.gear --json\n  \
+        orrery powerflow --gear 5 --svg flow5.svg\n  \
+        orrery simulate --scenario take-off --out out/take-off"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print the derived equations (the member balances of system (2) first)
+    Equations(EquationsArgs),
+    /// Gear ratios, degrees of freedom and idle elements of the shift matrix
+    Ratios(RatiosArgs),
+    /// Static torque of every shift element, gear-set element and the output, per unit input torque
+    Statics(StaticsArgs),
+    /// Compile a model and report every mistake with file:line:col
+    Check(CheckArgs),
+    /// Simulate a scenario on the built-in nine-speed vehicle and write CSV, JSON and plots
+    Simulate(SimulateArgs),
+    /// Power flow of one gear: branches, splits, merges and circulation loops (Fig. 4)
+    Powerflow(PowerflowArgs),
+}
+
+/// `orrery equations`.
+#[derive(Debug, Args)]
+pub struct EquationsArgs {
+    /// The model: a `.gear` file or a built-in model name
+    #[arg(value_name = "MODEL")]
+    pub model: PathBuf,
+    /// Print the member balances and element equations as a LaTeX `align*` block (needs amsmath)
+    #[arg(long)]
+    pub latex: bool,
+}
+
+/// `orrery ratios`.
+#[derive(Debug, Args)]
+pub struct RatiosArgs {
+    /// The model: a `.gear` file or a built-in model name
+    #[arg(value_name = "MODEL")]
+    pub model: PathBuf,
+    /// Every combination of shift elements that leaves one degree of freedom, sorted by ratio, instead of the shift matrix
+    #[arg(long)]
+    pub all_combinations: bool,
+    /// Print JSON: {"gears":[{"name","elements","ratio","dof","idle"}, …]}
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `orrery statics`.
+#[derive(Debug, Args)]
+pub struct StaticsArgs {
+    /// The model: a `.gear` file or a built-in model name
+    #[arg(value_name = "MODEL")]
+    pub model: PathBuf,
+    /// Print JSON: {"gears":[{"name","ratio","elements","gearsets","output"}, …]}
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `orrery check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The model: a `.gear` file or a built-in model name
+    #[arg(value_name = "MODEL")]
+    pub model: PathBuf,
+}
+
+/// `orrery simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The model: `nine-speed` (the built-in vehicle model) or a `.gear` file identical to it
+    #[arg(long, value_name = "FILE|NAME", default_value = "nine-speed")]
+    pub model: PathBuf,
+    /// The scenario: a built-in name (`take-off`, `shift-4-5`, `full-throttle`) or a TOML file
+    #[arg(long, value_name = "FILE|NAME", default_value = "full-throttle")]
+    pub scenario: PathBuf,
+    /// Output directory (created if missing) for results.csv, columns.json, summary.json and plots
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+    /// Do not render plots
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// `orrery powerflow`.
+#[derive(Debug, Args)]
+pub struct PowerflowArgs {
+    /// The model: a `.gear` file or a built-in model name
+    #[arg(long, value_name = "FILE|NAME", default_value = "nine-speed")]
+    pub model: PathBuf,
+    /// The gear of the shift matrix (`R`, `1`, …)
+    #[arg(long, value_name = "N")]
+    pub gear: String,
+    /// Print JSON: {"gear","source","input_power_w","branches","splits","merges","loops"}
+    #[arg(long)]
+    pub json: bool,
+    /// Write an SVG diagram of the flow (in the style of the paper's Fig. 4)
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Write the flow graph as Graphviz DOT
+    #[arg(long, value_name = "FILE")]
+    pub dot: Option<PathBuf>,
+    /// Ports whose |power| is at most this fraction of the input power carry no flow
+    #[arg(long, value_name = "FRACTION", default_value_t = 1e-6, value_parser = non_negative)]
+    pub threshold: f64,
+}
+
+/// A finite number ≥ 0.
+fn non_negative(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(_) => Err(format!("expected a finite number >= 0, found `{text}`")),
+        Err(e) => Err(format!("`{text}` is not a number: {e}")),
+    }
+}

@@ -1,0 +1,85 @@
+//! One module per subcommand; [`run`] dispatches.
+
+mod check;
+mod equations;
+mod powerflow;
+mod ratios;
+mod simulate;
+mod statics;
+
+use super::CliError;
+use super::args::Command;
+use orrery::compiler::topology::{GearData, Topology};
+use serde::ser::{Serialize, SerializeMap, Serializer};
+
+/// Runs one subcommand.
+pub fn run(command: Command) -> Result<(), CliError> {
+    match command {
+        Command::Equations(a) => equations::run(&a),
+        Command::Ratios(a) => ratios::run(&a),
+        Command::Statics(a) => statics::run(&a),
+        Command::Check(a) => check::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
+        Command::Powerflow(a) => powerflow::run(&a),
+    }
+}
+
+/// The gear of the shift matrix called `name`, or an error listing them.
+pub fn find_gear<'t>(topo: &'t Topology, name: &str) -> Result<&'t GearData, CliError> {
+    topo.gears.iter().find(|g| g.name == name).ok_or_else(|| {
+        if topo.gears.is_empty() {
+            CliError::new(format!(
+                "unknown gear `{name}`: model `{}` has no shift matrix (`gears {{ … }}`)",
+                topo.name
+            ))
+        } else {
+            CliError::new(format!(
+                "unknown gear `{name}`: the shift matrix of `{}` has {}",
+                topo.name,
+                topo.gears
+                    .iter()
+                    .map(|g| format!("`{}`", g.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        }
+    })
+}
+
+/// Names of shift elements by index.
+pub fn element_names(topo: &Topology, elements: &[usize]) -> Vec<String> {
+    elements
+        .iter()
+        .filter_map(|&e| topo.shift_elements.get(e))
+        .map(|s| s.name.clone())
+        .collect()
+}
+
+/// A JSON object whose keys keep the order given (serde_json's own map sorts
+/// them).
+pub struct OrderedMap<V>(pub Vec<(String, V)>);
+
+impl<V: Serialize> Serialize for OrderedMap<V> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+/// Pretty JSON with a final newline.
+pub fn to_json<T: Serialize>(value: &T) -> Result<String, CliError> {
+    serde_json::to_string_pretty(value)
+        .map(|s| s + "\n")
+        .map_err(|e| CliError::new(format!("internal error: cannot encode JSON: {e}")))
+}
+
+/// A ratio for tables: 4 decimals, or `—` when there is none.
+pub fn fmt_ratio(ratio: Option<f64>) -> String {
+    match ratio {
+        Some(r) if r.is_finite() => format!("{r:.4}"),
+        _ => "—".into(),
+    }
+}

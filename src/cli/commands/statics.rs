@@ -1,0 +1,234 @@
+//! `orrery statics`: the static torque of every engaged shift element, every
+//! gear-set element and the output per unit input torque, in every gear of the
+//! shift matrix (system (2) with J·ω̇ = 0, lossless).
+
+use super::{OrderedMap, element_names, fmt_ratio, to_json};
+use crate::cli::CliError;
+use crate::cli::args::StaticsArgs;
+use crate::cli::{model, output};
+use orrery::compiler::analysis::{kinematics, statics};
+use orrery::compiler::topology::Topology;
+use serde::Serialize;
+
+/// T_a, T_b, T_c of one gear set.
+#[derive(Clone, Copy, Serialize)]
+struct SetTorques {
+    sun: f64,
+    carrier: f64,
+    ring: f64,
+}
+
+/// One gear of the JSON output.
+#[derive(Serialize)]
+struct GearStatics {
+    name: String,
+    engaged: Vec<String>,
+    ratio: Option<f64>,
+    dof: usize,
+    idle: Vec<String>,
+    /// Torque of every engaged shift element (+T on its `to` member).
+    elements: OrderedMap<f64>,
+    /// Torques each gear set exerts on its sun, carrier and ring members.
+    gearsets: OrderedMap<SetTorques>,
+    /// Load torque at the output.
+    output: Option<f64>,
+    /// Why there is no equilibrium, when there is none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    note: Option<String>,
+}
+
+#[derive(Serialize)]
+struct JsonStatics {
+    unit: &'static str,
+    gears: Vec<GearStatics>,
+}
+
+/// The statics of every gear of the shift matrix.
+fn gear_statics(topo: &Topology) -> Vec<GearStatics> {
+    topo.gears
+        .iter()
+        .map(|gear| {
+            let kin = kinematics(topo, &gear.elements);
+            let st = statics(topo, &gear.elements);
+            let note = st.is_none().then(|| {
+                if kin.dof != 1 {
+                    format!("{} degrees of freedom (expected 1)", kin.dof)
+                } else {
+                    "no unique static equilibrium (input or output held)".to_string()
+                }
+            });
+            let (elements, gearsets, output) = match &st {
+                Some(st) => (
+                    st.shift_torques
+                        .iter()
+                        .filter_map(|&(e, t)| {
+                            topo.shift_elements.get(e).map(|s| (s.name.clone(), t))
+                        })
+                        .collect(),
+                    topo.gearsets
+                        .iter()
+                        .zip(&st.gearset_torques)
+                        .map(|(set, t)| {
+                            (
+                                set.name.clone(),
+                                SetTorques {
+                                    sun: t[0],
+                                    carrier: t[1],
+                                    ring: t[2],
+                                },
+                            )
+                        })
+                        .collect(),
+                    Some(st.output_torque),
+                ),
+                None => (Vec::new(), Vec::new(), None),
+            };
+            GearStatics {
+                name: gear.name.clone(),
+                engaged: element_names(topo, &gear.elements),
+                ratio: kin.ratio.filter(|r| r.is_finite()),
+                dof: kin.dof,
+                idle: element_names(topo, &kin.idle),
+                elements: OrderedMap(elements),
+                gearsets: OrderedMap(gearsets),
+                output,
+                note,
+            }
+        })
+        .collect()
+}
+
+/// Runs the command.
+pub fn run(args: &StaticsArgs) -> Result<(), CliError> {
+    let model = model::load(&args.model)?;
+    let topo = &model.compiled.topology;
+    if topo.gears.is_empty() {
+        return Err(CliError::new(format!(
+            "{}: model `{}` has no shift matrix (`gears {{ … }}`)",
+            model.origin, topo.name
+        )));
+    }
+    let gears = gear_statics(topo);
+    if args.json {
+        let json = JsonStatics {
+            unit: "N·m per N·m of input torque",
+            gears,
+        };
+        return output::stdout(&to_json(&json)?);
+    }
+    output::stdout(&render(topo, &gears))
+}
+
+/// Three decimals, without `-0.000`.
+fn num(v: f64) -> String {
+    let s = format!("{v:.3}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
+}
+
+/// Right-aligned cells under a header, two spaces apart.
+fn table(header: &[String], rows: &[Vec<String>]) -> String {
+    let widths: Vec<usize> = (0..header.len())
+        .map(|i| {
+            rows.iter()
+                .filter_map(|r| r.get(i))
+                .chain(std::iter::once(&header[i]))
+                .map(|s| s.chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let mut out = String::new();
+    for row in std::iter::once(header).chain(rows.iter().map(Vec::as_slice)) {
+        let cells: Vec<String> = row
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(i, (s, &w))| {
+                let fill = " ".repeat(w.saturating_sub(s.chars().count()));
+                if i == 0 {
+                    format!("{s}{fill}")
+                } else {
+                    format!("{fill}{s}")
+                }
+            })
+            .collect();
+        out.push_str(cells.join("  ").trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+/// Two tables: shift elements and output, then gear-set elements.
+fn render(topo: &Topology, gears: &[GearStatics]) -> String {
+    let mut out = format!(
+        "Static torques of `{}` per unit input torque (lossless; shift-element torque T acts \
+         +T on its `to` member, gear-set torques act on their members)\n\n",
+        topo.name
+    );
+    let mut header = vec!["gear".to_string(), "ratio".to_string()];
+    header.extend(topo.shift_elements.iter().map(|s| s.name.clone()));
+    header.push("output".into());
+    let rows: Vec<Vec<String>> = gears
+        .iter()
+        .map(|g| {
+            let mut row = vec![g.name.clone(), fmt_ratio(g.ratio)];
+            for s in &topo.shift_elements {
+                let cell = if g.idle.contains(&s.name) {
+                    "0 (idle)".to_string()
+                } else {
+                    g.elements
+                        .0
+                        .iter()
+                        .find(|(n, _)| *n == s.name)
+                        .map_or_else(String::new, |(_, t)| num(*t))
+                };
+                row.push(cell);
+            }
+            row.push(g.output.map_or_else(|| "—".into(), num));
+            row
+        })
+        .collect();
+    out.push_str(&table(&header, &rows));
+
+    if !topo.gearsets.is_empty() {
+        out.push_str("\nGear-set element torques (T_a sun, T_b carrier, T_c ring)\n\n");
+        let mut header = vec!["gear".to_string()];
+        for n in 1..=topo.gearsets.len() {
+            header.extend([format!("T_a{n}"), format!("T_b{n}"), format!("T_c{n}")]);
+        }
+        let rows: Vec<Vec<String>> = gears
+            .iter()
+            .map(|g| {
+                let mut row = vec![g.name.clone()];
+                for set in &topo.gearsets {
+                    match g.gearsets.0.iter().find(|(n, _)| *n == set.name) {
+                        Some((_, t)) => row.extend([num(t.sun), num(t.carrier), num(t.ring)]),
+                        None => row.extend(["—".to_string(), "—".into(), "—".into()]),
+                    }
+                }
+                row
+            })
+            .collect();
+        out.push_str(&table(&header, &rows));
+        let names: Vec<String> = topo
+            .gearsets
+            .iter()
+            .enumerate()
+            .map(|(i, s)| format!("{} = set {}", s.name, i + 1))
+            .collect();
+        out.push_str(&format!("({})\n", names.join(", ")));
+    }
+    for g in gears {
+        if let Some(note) = &g.note {
+            out.push_str(&format!("gear {}: {note}\n", g.name));
+        }
+    }
+    out
+}
