@@ -57,11 +57,7 @@ pub fn check(model: &ast::Model) -> Result<Topology, Diagnostics> {
     let mut cx = Checker::new(model);
     cx.namespace();
     let topo = cx.build();
-    let unconnected = cx
-        .diags
-        .iter()
-        .any(|d| d.message.ends_with("is not connected to any element"));
-    if let (Some(topo), false) = (&topo, unconnected) {
+    if let (Some(topo), false) = (&topo, cx.unconnected_member) {
         cx.diags.extend(crate::analysis::gear_diagnostics(topo));
     }
     let mut errors = cx.diags;
@@ -117,6 +113,9 @@ struct Checker<'a> {
     wheels: HashMap<String, usize>,
     /// Whether every name was declared once (indices are unambiguous).
     unique: bool,
+    /// Whether some member is connected to no element (a free degree of
+    /// freedom in every gear, so per-gear DOF errors would only repeat it).
+    unconnected_member: bool,
 }
 
 impl<'a> Checker<'a> {
@@ -130,6 +129,7 @@ impl<'a> Checker<'a> {
             shifts: first_indices(model.shift_elements.iter().map(|s| &s.name)),
             wheels: first_indices(model.wheels.iter().map(|w| &w.name)),
             unique: true,
+            unconnected_member: false,
         }
     }
 
@@ -414,6 +414,7 @@ impl<'a> Checker<'a> {
         for member in &m.members {
             let name = ident_name(&member.name);
             if !used.contains(&name) {
+                self.unconnected_member = true;
                 self.error(
                     member.name.span(),
                     format!("member `{name}` is not connected to any element"),
