@@ -17,6 +17,9 @@ pub use orrery_runtime as runtime;
 
 pub mod sim;
 
+#[cfg(feature = "cli")]
+pub mod plot;
+
 /// The models declared in `models/*.gear`, compiled at build time.
 pub mod models {
     include!(concat!(env!("OUT_DIR"), "/models.rs"));
