@@ -317,6 +317,11 @@ fn an_output_directory_that_cannot_be_created() {
         "one message:\n{stderr}"
     );
     assert_eq!(entries(dir.path()), ["plain-file"]);
+    assert_eq!(
+        orrery(&["simulate", "--out", ""]).0,
+        2,
+        "an empty path is a usage error"
+    );
     // The output directory is itself a file.
     fails(
         &[
@@ -386,10 +391,9 @@ fn nothing_half_written_on_failure() {
     assert!(!dir.path().join("fresh").exists());
 }
 
-/// Either the simulator works and every file is complete, or it reports an
-/// error and writes nothing.
+/// A run writes every file, complete, and no temporary is left.
 #[test]
-fn simulate_writes_all_files_or_none() {
+fn simulate_writes_results_columns_summary_and_plots() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let (code, stdout, stderr) = orrery(&[
@@ -398,29 +402,66 @@ fn simulate_writes_all_files_or_none() {
         "take-off",
         "--out",
         path_str(&out),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    // No progress bar when stderr is not a terminal.
+    assert!(stderr.is_empty(), "{stderr}");
+    assert_eq!(
+        entries(&out),
+        [
+            "columns.json",
+            "results.csv",
+            "summary.json",
+            "take-off.png",
+            "take-off.svg"
+        ]
+    );
+    let columns: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("columns.json")).unwrap()).unwrap();
+    let columns = columns.as_array().expect("an array of columns");
+    assert_eq!(columns[0], serde_json::json!({"name": "t", "unit": "s"}));
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scenario"], "take-off");
+    assert_eq!(summary["model"], "nine-speed");
+    assert!(summary["stats"]["wall_time_s"].is_number());
+    assert!(summary["stats"]["total_wall_time_s"].is_number());
+    assert!(summary["stats"]["steps"].as_u64().unwrap() > 0);
+    assert!(
+        summary["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|e| e["kind"] == "lock")
+    );
+    assert_eq!(summary["files"].as_array().unwrap().len(), 5);
+    let csv = fs::read_to_string(out.join("results.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert_eq!(header.split(',').count(), columns.len());
+    assert_eq!(
+        csv.lines().count() as u64,
+        summary["samples"].as_u64().unwrap() + 1
+    );
+    check_xml(&fs::read_to_string(out.join("take-off.svg")).unwrap()).unwrap();
+    assert!(
+        stdout.contains("wrote") && stdout.contains("FC1 locks"),
+        "{stdout}"
+    );
+
+    // --no-plots; a second run into the same directory replaces the files.
+    let (code, _, stderr) = orrery(&[
+        "simulate",
+        "--scenario",
+        "take-off",
+        "--out",
+        path_str(&out),
         "--no-plots",
     ]);
-    if code == 0 {
-        let names = entries(&out);
-        for f in ["columns.json", "results.csv", "summary.json"] {
-            assert!(names.contains(&f.to_string()), "{f} missing: {names:?}");
-        }
-        assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
-        let columns: serde_json::Value =
-            serde_json::from_str(&fs::read_to_string(out.join("columns.json")).unwrap()).unwrap();
-        assert_eq!(columns[0]["name"], "t");
-        let summary: serde_json::Value =
-            serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-        assert_eq!(summary["scenario"], "take-off");
-        assert!(summary["stats"]["wall_time_s"].is_number());
-        let csv = fs::read_to_string(out.join("results.csv")).unwrap();
-        assert!(csv.starts_with("t,"), "{}", &csv[..csv.len().min(200)]);
-        assert!(stdout.contains("wrote"), "{stdout}");
-    } else {
-        assert_eq!(code, 1, "{stderr}");
-        assert!(stderr.contains("simulation failed"), "{stderr}");
-        assert!(!out.exists(), "{:?}", entries(&out));
-    }
+    assert_eq!(code, 0, "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["files"].as_array().unwrap().len(), 3);
+    assert!(entries(&out).iter().all(|n| !n.starts_with('.')));
 }
 
 #[test]
@@ -653,6 +694,54 @@ fn fifth_gear_power_flow() {
     }
     let text = succeeds(&["powerflow", "--gear", "5"]);
     assert!(text.contains("circulation loops: 2"), "{text}");
+}
+
+#[test]
+fn fifth_gear_power_flow_from_the_simulated_steady_state() {
+    let v = json(&[
+        "powerflow",
+        "--gear",
+        "5",
+        "--source",
+        "steady-state",
+        "--json",
+    ]);
+    assert_eq!(v["source"], "steady-state");
+    assert!(
+        v["input_power_w"].as_f64().unwrap() > 1e3,
+        "in W: {}",
+        v["input_power_w"]
+    );
+    let fraction = |element: &str, port: &str| {
+        v["branches"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|b| b["element"] == element && b["port"] == port)
+            .and_then(|b| b["fraction"].as_f64())
+            .unwrap_or_else(|| panic!("no branch {element} {port}"))
+    };
+    assert!((fraction("EG2", "sun") - 0.20).abs() < 0.02);
+    assert!((fraction("EG4", "carrier") + 2.00).abs() < 0.02);
+    assert_eq!(v["loops"].as_array().unwrap().len(), 2);
+    fails(
+        &[
+            "powerflow",
+            "--model",
+            "simpson",
+            "--gear",
+            "1",
+            "--source",
+            "steady-state",
+        ],
+        &["only the built-in `nine-speed` model can be simulated"],
+    );
+    let (code, _, stderr) = orrery(&["powerflow", "--gear", "5", "--source", "guess"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("statics") && stderr.contains("steady-state"),
+        "{stderr}"
+    );
 }
 
 #[test]

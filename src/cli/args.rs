@@ -1,7 +1,7 @@
 //! The command-line grammar (clap derive). Every subcommand and option is
 //! documented here; `orrery help <command>` shows it.
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 /// Symbolic model compiler and simulator for multispeed planetary
@@ -125,9 +125,22 @@ pub struct PowerflowArgs {
     /// Write the flow graph as Graphviz DOT
     #[arg(long, value_name = "FILE")]
     pub dot: Option<PathBuf>,
-    /// Ports whose |power| is at most this fraction of the input power carry no flow
+    /// Where the flow comes from
+    // The default source: switching it is this one line.
+    #[arg(long, value_enum, default_value_t = FlowSource::Statics)]
+    pub source: FlowSource,
+    /// Ports whose |power| is at most this fraction of the input power carry no flow (statics; the steady state uses 1e-3)
     #[arg(long, value_name = "FRACTION", default_value_t = 1e-6, value_parser = non_negative)]
     pub threshold: f64,
+}
+
+/// The source of a power flow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FlowSource {
+    /// Ideal lossless statics of the gear: unit input torque at unit input speed (any model)
+    Statics,
+    /// The simulated steady state of the gear at full throttle (built-in nine-speed model only; takes a simulation)
+    SteadyState,
 }
 
 /// A finite number ≥ 0.

@@ -78,7 +78,7 @@ fn is_ident_start(c: char) -> bool {
 }
 
 fn is_ident_continue(c: char) -> bool {
-    c.is_alphanumeric() || c == '_' || c == DOT_ABOVE
+    (c.is_alphanumeric() && superscript_digit(c).is_none()) || c == '_' || c == DOT_ABOVE
 }
 
 /// Text safe inside a LaTeX subscript or `\mathit{}`: ASCII alphanumerics

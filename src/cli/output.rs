@@ -114,6 +114,9 @@ impl Staging {
     /// something other than a regular file. Fails with one clear message.
     pub fn new(out: &Path, targets: &[&str]) -> Result<Staging, CliError> {
         let shown = out.display();
+        if out.as_os_str().is_empty() {
+            return Err(CliError::new("the output directory must not be empty"));
+        }
         let mut missing = Vec::new();
         let mut p = out;
         while !p.as_os_str().is_empty() && !p.exists() {
@@ -206,6 +209,16 @@ impl Staging {
     /// Moves every staged file to its place in the output directory and
     /// returns the final paths.
     pub fn commit(mut self) -> Result<Vec<PathBuf>, CliError> {
+        // Everything that can be checked is checked before the first rename.
+        for relative in &self.staged {
+            let target = self.out.join(relative);
+            if target.exists() && !target.is_file() {
+                return Err(CliError::new(format!(
+                    "cannot write `{}`: it exists and is not a regular file",
+                    target.display()
+                )));
+            }
+        }
         let mut pending = Pending::default();
         let mut finals = Vec::new();
         for relative in std::mem::take(&mut self.staged) {

@@ -2,19 +2,21 @@
 //! input power, where it splits and merges, and its circulation loops (the
 //! paper's Fig. 4) — as text, JSON, DOT and SVG.
 //!
-//! The flow comes from [`flow_of_gear`], the one place that chooses its
-//! source: the statics of the gear now, the simulated steady state
-//! ([`from_steady_state`]) once `orrery::sim::steady_state_power_flow`
-//! exists.
+//! The flow comes from [`flow_of_gear`]: the statics of the gear
+//! (`--source statics`, the default, any model) or the simulated steady
+//! state of the built-in model (`--source steady-state`,
+//! `orrery::sim::steady_state_power_flow`). The default is the
+//! `default_value_t` of `PowerflowArgs::source` in `args.rs`.
 
 use super::{element_names, find_gear, to_json};
 use crate::cli::CliError;
-use crate::cli::args::PowerflowArgs;
+use crate::cli::args::{FlowSource, PowerflowArgs};
 use crate::cli::diagram::{FlowDiagram, dot, svg};
 use crate::cli::model::{self, Model, SIMULATED};
 use crate::cli::output;
 use orrery::compiler::analysis::{PowerFlow, power_flow, static_port_powers, statics};
 use orrery::compiler::topology::{GearData, Topology};
+use orrery::sim::steady_state_power_flow;
 use serde::Serialize;
 
 /// A power flow and where it came from.
@@ -23,15 +25,23 @@ struct Flow {
     source: &'static str,
     /// What the numbers are.
     basis: &'static str,
+    /// Ports at or below this fraction of the input power carry no flow.
+    threshold: f64,
     /// The analysis.
     flow: PowerFlow,
 }
 
-/// THE choice of the power-flow source (one line). To use the simulated
-/// steady state, replace the body with
-/// `from_steady_state(model, orrery::sim::steady_state_power_flow(&gear.name))`.
-fn flow_of_gear(model: &Model, gear: &GearData, threshold: f64) -> Result<Flow, CliError> {
-    from_statics(&model.compiled.topology, gear, threshold)
+/// The flow of `gear` from the chosen source.
+fn flow_of_gear(
+    model: &Model,
+    gear: &GearData,
+    source: FlowSource,
+    threshold: f64,
+) -> Result<Flow, CliError> {
+    match source {
+        FlowSource::Statics => from_statics(&model.compiled.topology, gear, threshold),
+        FlowSource::SteadyState => from_steady_state(model, gear),
+    }
 }
 
 /// The flow of the gear's static equilibrium (unit input torque and speed).
@@ -47,26 +57,30 @@ fn from_statics(topo: &Topology, gear: &GearData, threshold: f64) -> Result<Flow
     Ok(Flow {
         source: "statics",
         basis: "ideal lossless statics: unit input torque at unit input speed (1 W)",
+        threshold,
         flow: power_flow(topo, &static_port_powers(topo, &st), threshold),
     })
 }
 
+/// Threshold of [`steady_state_power_flow`]'s flow graph.
+const STEADY_STATE_THRESHOLD: f64 = 1e-3;
+
 /// The flow of a simulated steady state of the built-in model.
-#[allow(dead_code)] // Used once orrery::sim::steady_state_power_flow exists.
-fn from_steady_state<E: std::fmt::Display>(
-    model: &Model,
-    flow: Result<PowerFlow, E>,
-) -> Result<Flow, CliError> {
+fn from_steady_state(model: &Model, gear: &GearData) -> Result<Flow, CliError> {
     if !model.is_simulated_model() {
         return Err(CliError::new(format!(
-            "{}: the steady-state power flow needs the built-in `{SIMULATED}` model",
+            "{}: the steady-state power flow is simulated, and only the built-in \
+             `{SIMULATED}` model can be simulated (use --source statics for other models)",
             model.origin
         )));
     }
+    let flow = steady_state_power_flow(&gear.name)
+        .map_err(|e| CliError::new(format!("steady-state simulation failed: {e}")))?;
     Ok(Flow {
         source: "steady-state",
-        basis: "simulated steady state at full throttle, powers in W",
-        flow: flow.map_err(|e| CliError::new(format!("steady-state simulation failed: {e}")))?,
+        basis: "simulated steady state of the gear at full throttle, powers in W",
+        threshold: STEADY_STATE_THRESHOLD,
+        flow,
     })
 }
 
@@ -103,10 +117,11 @@ pub fn run(args: &PowerflowArgs) -> Result<(), CliError> {
     let model = model::load(&args.model)?;
     let topo = &model.compiled.topology;
     let gear = find_gear(topo, &args.gear)?;
-    let flow = flow_of_gear(&model, gear, args.threshold)?;
+    let flow = flow_of_gear(&model, gear, args.source, args.threshold)?;
+    let threshold = flow.threshold;
     let pf = &flow.flow;
     let title = format!(
-        "{}: power flow in gear {} ({}), from {}",
+        "{}: power flow in gear {} ({}), source: {}",
         topo.name,
         gear.name,
         element_names(topo, &gear.elements).join(" "),
@@ -115,7 +130,13 @@ pub fn run(args: &PowerflowArgs) -> Result<(), CliError> {
 
     let mut files = Vec::new();
     if args.svg.is_some() || args.dot.is_some() {
-        let diagram = FlowDiagram::new(topo, pf, args.threshold, title.clone());
+        let diagram = FlowDiagram::new(
+            topo,
+            pf,
+            &element_names(topo, &gear.elements),
+            threshold,
+            title.clone(),
+        );
         if let Some(path) = &args.svg {
             files.push((path.clone(), svg::render(&diagram).into_bytes()));
         }
@@ -133,7 +154,7 @@ pub fn run(args: &PowerflowArgs) -> Result<(), CliError> {
             source: flow.source,
             basis: flow.basis,
             input_power_w: pf.input_power,
-            threshold: args.threshold,
+            threshold,
             branches: pf
                 .branches
                 .iter()
@@ -152,13 +173,13 @@ pub fn run(args: &PowerflowArgs) -> Result<(), CliError> {
         return output::stdout(&to_json(&json)?);
     }
     let mut out = format!("{title}\n{}\n\n", flow.basis);
-    out.push_str(&format!("input power: {} W\n\n", pf.input_power));
+    out.push_str(&format!("input power: {:.4} W\n\n", pf.input_power));
     let rows: Vec<[String; 5]> = pf
         .branches
         .iter()
         .map(|b| {
             let member = member_name(topo, b.member);
-            let direction = if !b.fraction.is_finite() || b.fraction.abs() <= args.threshold {
+            let direction = if !b.fraction.is_finite() || b.fraction.abs() <= threshold {
                 "no flow".to_string()
             } else if b.power > 0.0 {
                 format!("{member} → {}", b.element)

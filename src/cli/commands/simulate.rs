@@ -18,12 +18,11 @@ const RESULTS: &str = "results.csv";
 const COLUMNS: &str = "columns.json";
 const SUMMARY: &str = "summary.json";
 
-/// THE call site of the plot renderer. `orrery::plot::scenario_figures`
-/// (src/plot.rs, another engineer's) renders the figures of a run into `dir`
-/// and returns the files it wrote; until it exists this returns `None`.
-fn render_plots(results: &Results, dir: &Path) -> Option<Result<Vec<PathBuf>, String>> {
-    let _ = (results, dir);
-    None
+/// THE call site of the plot renderer, `orrery::plot::scenario_figures`
+/// (src/plot.rs): renders the figures of a run into `dir` (here the staging
+/// directory) and returns the files it wrote.
+fn render_plots(results: &Results, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    orrery::plot::scenario_figures(results, dir)
 }
 
 /// The scenario named by `spec`: a TOML file (anything that looks like a
@@ -142,16 +141,14 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         COLUMNS.to_string(),
         SUMMARY.to_string(),
     ];
-    let mut plot_note = None;
     if plots {
-        match render_plots(&results, staging.scratch()) {
-            Some(Ok(paths)) => {
-                for p in &paths {
-                    files.push(staging.adopt(p)?.display().to_string());
-                }
-            }
-            Some(Err(e)) => return Err(CliError::new(format!("cannot render plots: {e}"))),
-            None => plot_note = Some("plots are not available in this build"),
+        let paths = render_plots(&results, staging.scratch()).map_err(|e| {
+            CliError::new(format!(
+                "cannot render the plots ({e}); nothing was written (--no-plots skips them)"
+            ))
+        })?;
+        for p in &paths {
+            files.push(staging.adopt(p)?.display().to_string());
         }
     }
     let summary = Summary {
@@ -193,9 +190,6 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     }
     for p in &written {
         report.push_str(&format!("wrote {}\n", p.display()));
-    }
-    if let Some(note) = plot_note {
-        report.push_str(&format!("note: {note}\n"));
     }
     output::stdout(&report)
 }

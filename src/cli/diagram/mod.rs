@@ -81,7 +81,15 @@ pub struct FlowDiagram {
 impl FlowDiagram {
     /// The diagram of `flow` on `topo`: ports with |fraction| ≤ `threshold`
     /// (or not finite) carry no edge.
-    pub fn new(topo: &Topology, flow: &PowerFlow, threshold: f64, title: String) -> FlowDiagram {
+    /// Idle edges are drawn for gear-set ports and for the `engaged` shift
+    /// elements only (a released clutch carries nothing and is left out).
+    pub fn new(
+        topo: &Topology,
+        flow: &PowerFlow,
+        engaged: &[String],
+        threshold: f64,
+        title: String,
+    ) -> FlowDiagram {
         let mut nodes: Vec<Node> = Vec::new();
         let node = |name: &str, kind| Node {
             name: name.to_string(),
@@ -115,6 +123,11 @@ impl FlowDiagram {
                 continue;
             }
             let idle = b.fraction.abs() <= threshold;
+            let released =
+                topo.shift_element(&b.element).is_some() && !engaged.contains(&b.element);
+            if idle && released {
+                continue;
+            }
             let e = element_node(&mut nodes, &b.element, &b.port);
             let (from, to) = if b.power > 0.0 || idle {
                 (b.member, e)

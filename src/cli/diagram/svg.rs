@@ -437,7 +437,7 @@ pub fn render(d: &FlowDiagram) -> String {
     let y3 = y2 + 24.0;
     let _ = writeln!(
         s,
-        r#"    <line x1="40" y1="{y3:.0}" x2="90" y2="{y3:.0}" stroke="{IDLE}" stroke-width="1.2" stroke-dasharray="5,4"/><text x="98" y="{:.0}">port without power (member held at rest)</text>"#,
+        r#"    <line x1="40" y1="{y3:.0}" x2="90" y2="{y3:.0}" stroke="{IDLE}" stroke-width="1.2" stroke-dasharray="5,4"/><text x="98" y="{:.0}">port without power (e.g. a braked member)</text>"#,
         y3 + 4.0
     );
     let _ = writeln!(s, "  </g>");

@@ -1,0 +1,56 @@
+//! `orrery equations --latex` compiles: the block is wrapped in a minimal
+//! amsmath document and run through `pdflatex` — when the machine has one
+//! (the test says so and passes otherwise).
+
+use std::fs;
+use std::process::{Command, Stdio};
+
+fn has_pdflatex() -> bool {
+    Command::new("pdflatex")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+#[test]
+fn latex_listing_compiles_with_pdflatex() {
+    if !has_pdflatex() {
+        eprintln!("pdflatex not found: LaTeX compilation not checked");
+        return;
+    }
+    for model in ["nine-speed", "simpson"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_orrery"))
+            .args(["equations", model, "--latex"])
+            .output()
+            .expect("orrery runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let block = String::from_utf8(out.stdout).expect("UTF-8");
+        let dir = tempfile::tempdir().unwrap();
+        let doc = format!(
+            "\\documentclass{{article}}\n\\usepackage{{amsmath}}\n\\begin{{document}}\n{block}\\end{{document}}\n"
+        );
+        fs::write(dir.path().join("eq.tex"), doc).unwrap();
+        let run = Command::new("pdflatex")
+            .args(["-interaction=nonstopmode", "-halt-on-error", "eq.tex"])
+            .current_dir(dir.path())
+            .stdin(Stdio::null())
+            .output()
+            .expect("pdflatex runs");
+        let log = String::from_utf8_lossy(&run.stdout);
+        assert!(
+            run.status.success(),
+            "{model}: pdflatex failed:\n{}",
+            log.lines()
+                .filter(|l| l.starts_with('!') || l.starts_with("l."))
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
+        assert!(dir.path().join("eq.pdf").is_file());
+    }
+}
