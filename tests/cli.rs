@@ -653,7 +653,7 @@ fn statics_reproduce_the_reference_table() {
 
 #[test]
 fn fifth_gear_power_flow() {
-    let v = json(&["powerflow", "--gear", "5", "--json"]);
+    let v = json(&["powerflow", "--gear", "5", "--json", "--source", "statics"]);
     assert_eq!(v["gear"], "5");
     assert_eq!(v["source"], "statics");
     assert!((v["input_power_w"].as_f64().unwrap() - 1.0).abs() < 1e-9);
@@ -692,8 +692,11 @@ fn fifth_gear_power_flow() {
     for m in ["EG2 carrier", "EG3 carrier", "EG4 carrier"] {
         assert!(merges.contains(m), "{m} not in merges {merges}");
     }
-    let text = succeeds(&["powerflow", "--gear", "5"]);
+    let text = succeeds(&["powerflow", "--gear", "5", "--source", "statics"]);
     assert!(text.contains("circulation loops: 2"), "{text}");
+    // Without --source the built-in model's flow is simulated.
+    let default = json(&["powerflow", "--gear", "5", "--json"]);
+    assert_eq!(default["source"], "steady-state");
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! `orrery equations --latex` compiles: the block is wrapped in a minimal
-//! amsmath document and run through `pdflatex` — when the machine has one
-//! (the test says so and passes otherwise).
+//! amsmath document and run through `pdflatex`. The project does not
+//! install TeX, so the test is ignored by default: run it with
+//! `cargo test --test cli_latex -- --ignored` on a machine with pdflatex.
 
 use std::fs;
 use std::process::{Command, Stdio};
@@ -15,11 +16,9 @@ fn has_pdflatex() -> bool {
 }
 
 #[test]
+#[ignore = "needs pdflatex, which the project does not install"]
 fn latex_listing_compiles_with_pdflatex() {
-    if !has_pdflatex() {
-        eprintln!("pdflatex not found: LaTeX compilation not checked");
-        return;
-    }
+    assert!(has_pdflatex(), "pdflatex not found");
     for model in ["nine-speed", "simpson"] {
         let out = Command::new(env!("CARGO_BIN_EXE_orrery"))
             .args(["equations", model, "--latex"])

@@ -125,10 +125,9 @@ pub struct PowerflowArgs {
     /// Write the flow graph as Graphviz DOT
     #[arg(long, value_name = "FILE")]
     pub dot: Option<PathBuf>,
-    /// Where the flow comes from
-    // The default source: switching it is this one line.
-    #[arg(long, value_enum, default_value_t = FlowSource::Statics)]
-    pub source: FlowSource,
+    /// Where the flow comes from [default: steady-state for the built-in nine-speed model, statics for others]
+    #[arg(long, value_enum)]
+    pub source: Option<FlowSource>,
     /// Ports whose |power| is at most this fraction of the input power carry no flow (statics; the steady state uses 1e-3)
     #[arg(long, value_name = "FRACTION", default_value_t = 1e-6, value_parser = non_negative)]
     pub threshold: f64,

@@ -35,9 +35,16 @@ struct Flow {
 fn flow_of_gear(
     model: &Model,
     gear: &GearData,
-    source: FlowSource,
+    source: Option<FlowSource>,
     threshold: f64,
 ) -> Result<Flow, CliError> {
+    // The paper's Fig. 4 comes from a simulation: that is the default where
+    // the model can be simulated.
+    let source = source.unwrap_or(if model.is_simulated_model() {
+        FlowSource::SteadyState
+    } else {
+        FlowSource::Statics
+    });
     match source {
         FlowSource::Statics => from_statics(&model.compiled.topology, gear, threshold),
         FlowSource::SteadyState => from_steady_state(model, gear),
