@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Regenerates the figures the README shows (docs/figures/) with the orrery CLI:
+# the paper's Fig. 2 (take-off), Fig. 3 (4th → 5th shift), the full-throttle run
+# and the 5th-gear power flow (Fig. 4) from the simulated steady state.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet
+bin=target/release/orrery
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+for scenario in take-off shift-4-5 full-throttle; do
+    "$bin" simulate --scenario "$scenario" --out "$work/$scenario" >/dev/null
+    cp "$work/$scenario/$scenario.png" "docs/figures/$scenario.png"
+done
+"$bin" powerflow --gear 5 --svg docs/figures/powerflow-5.svg --dot "$work/powerflow-5.dot" >/dev/null
+echo "figures written to docs/figures/"
