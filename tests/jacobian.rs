@@ -152,7 +152,11 @@ fn jacobian_writes_only_its_sparsity_pattern() {
         }
     }
     let nnz = nine_speed::JACOBIAN_PATTERN.len();
-    assert!(nnz < N * N / 3, "the Jacobian should be sparse: {nnz} of {}", N * N);
+    assert!(
+        nnz < N * N / 3,
+        "the Jacobian should be sparse: {nnz} of {}",
+        N * N
+    );
 }
 
 #[test]
