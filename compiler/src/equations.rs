@@ -172,6 +172,13 @@ struct Builder {
     local_of: std::collections::HashMap<Expr, usize>,
     /// Torque locals that deliver power T·ω to a member (not shift elements).
     powered: Vec<(usize, MemberId)>,
+    /// Speed state of each member.
+    omega: Vec<Expr>,
+    /// Inertia parameter of each member.
+    inertia: Vec<Expr>,
+    /// Signed torque terms (sign, local) acting on each member, collected in
+    /// the paper's order.
+    terms: Vec<Vec<(f64, usize)>>,
 }
 
 impl Builder {
@@ -273,11 +280,22 @@ pub fn derive(topo: &Topology) -> Equations {
         derivatives: Vec::new(),
         local_of: std::collections::HashMap::new(),
         powered: Vec::new(),
+        omega: Vec::new(),
+        inertia: Vec::new(),
+        terms: Vec::new(),
     };
+    members(&mut b, topo);
+    let (throttle_input, pressure_inputs) = inputs(&mut b, topo);
+    engine(&mut b, topo, throttle_input);
+    gear_sets(&mut b, topo);
+    shift_elements(&mut b, topo, &pressure_inputs);
+    loads(&mut b, topo);
+    load_side(&mut b, topo);
+    balances_and_powers(b, topo, throttle_input)
+}
 
-    // --- states: member speeds first (system (2) order), then the rest.
-    let mut omega = Vec::new();
-    let mut inertia = Vec::new();
+/// Member speeds (the first states, in system (2) order) and inertias.
+fn members(b: &mut Builder, topo: &Topology) {
     for m in &topo.members {
         let (_, w) = b.state(
             format!("omega_{}", m.name),
@@ -286,19 +304,22 @@ pub fn derive(topo: &Topology) -> Equations {
             "rad/s",
             format!("angular speed of member `{}`", m.name),
         );
-        omega.push(w);
+        b.omega.push(w);
         let j = b.param(
             format!("J_{}", m.name),
             m.inertia,
             "kg·m²",
             format!("inertia of member `{}`", m.name),
         );
-        inertia.push(j);
+        b.inertia.push(j);
     }
-    // Torque terms acting on each member, collected in the paper's order.
-    let mut terms: Vec<Vec<(f64, usize)>> = vec![Vec::new(); topo.members.len()];
 
-    // --- inputs: throttle, then one pressure command per shift element.
+    b.terms = vec![Vec::new(); topo.members.len()];
+}
+
+/// The inputs: the throttle (if there is an engine), then one commanded
+/// pressure per shift element. Returns their indices.
+fn inputs(b: &mut Builder, topo: &Topology) -> (Option<usize>, Vec<usize>) {
     let throttle_input = topo.engine.as_ref().map(|_| {
         b.input(
             "throttle".into(),
@@ -318,12 +339,16 @@ pub fn derive(topo: &Topology) -> Equations {
         })
         .collect();
 
-    // --- engine (source torque on the input member).
+    (throttle_input, pressure_inputs)
+}
+
+/// The engine torque on the input member: throttle × full-load curve.
+fn engine(b: &mut Builder, topo: &Topology, throttle_input: Option<usize>) {
     if let (Some(engine), Some(ui)) = (&topo.engine, throttle_input) {
         let xs: Vec<f64> = engine.curve.iter().map(|p| p.0).collect();
         let ys: Vec<f64> = engine.curve.iter().map(|p| p.1).collect();
         let table = b.g.add_table(Table::new("T_full", xs, ys));
-        let w = omega[engine.member];
+        let w = b.omega[engine.member];
         let full = b.g.table(table, w);
         let throttle = b.g.symbol(Symbol::Input(ui));
         let t = b.g.mul(throttle, full);
@@ -336,11 +361,13 @@ pub fn derive(topo: &Topology) -> Equations {
             Section::Engine,
         );
         let idx = b.index_of(local);
-        terms[engine.member].push((1.0, idx));
+        b.terms[engine.member].push((1.0, idx));
         b.powered.push((idx, engine.member));
     }
+}
 
-    // --- gear sets, eq. (1).
+/// Eq. (1) for every gear set: discrepancy, compliant torque, port torques.
+fn gear_sets(b: &mut Builder, topo: &Topology) {
     for set in &topo.gearsets {
         let sfx = gearset_suffix(&set.name);
         let (theta_i, theta) = b.state(
@@ -369,7 +396,7 @@ pub fn derive(topo: &Topology) -> Equations {
             format!("damping of the compliant element of `{}`", set.name),
         );
         let one = b.c(1.0);
-        let [wa, wb, wc] = set.ports.map(|m| omega[m]);
+        let [wa, wb, wc] = set.ports.map(|m| b.omega[m]);
         // Symbolic discrepancy coefficients (see GearSetData::discrepancy_coefficients).
         let (n, comp) = match set.kind {
             crate::ast::GearSetKind::Simple => {
@@ -427,12 +454,14 @@ pub fn derive(topo: &Topology) -> Equations {
                 );
                 b.index_of(l)
             };
-            terms[set.ports[port]].push((1.0, idx));
+            b.terms[set.ports[port]].push((1.0, idx));
             b.powered.push((idx, set.ports[port]));
         }
     }
+}
 
-    // --- shift elements: booster + LuGre. One μ_fs table per material.
+/// Booster, pressure lag and LuGre link of every clutch and brake.
+fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
     let friction_tables: Vec<_> = topo
         .frictions
         .iter()
@@ -518,9 +547,9 @@ pub fn derive(topo: &Topology) -> Equations {
             Section::Friction,
         );
         // Slip ω_from − ω_to (housing = 0).
-        let w_to = omega[se.to];
+        let w_to = b.omega[se.to];
         let slip = match se.from {
-            Some(from) => b.g.sub(omega[from], w_to),
+            Some(from) => b.g.sub(b.omega[from], w_to),
             None => b.g.neg(w_to),
         };
         let slip = b.local(
@@ -567,13 +596,15 @@ pub fn derive(topo: &Topology) -> Equations {
             Section::Friction,
         );
         let ti = b.index_of(t);
-        terms[se.to].push((1.0, ti));
+        b.terms[se.to].push((1.0, ti));
         if let Some(from) = se.from {
-            terms[from].push((-1.0, ti));
+            b.terms[from].push((-1.0, ti));
         }
     }
+}
 
-    // --- viscous loads.
+/// Viscous loads −d·ω.
+fn loads(b: &mut Builder, topo: &Topology) {
     for load in &topo.loads {
         let d = b.param(
             format!("d_{}", load.name),
@@ -581,7 +612,7 @@ pub fn derive(topo: &Topology) -> Equations {
             "N·m·s/rad",
             format!("viscous coefficient of load `{}`", load.name),
         );
-        let t = b.g.mul(d, omega[load.member]);
+        let t = b.g.mul(d, b.omega[load.member]);
         let t = b.local(
             format!("T_{}", load.name),
             t,
@@ -590,11 +621,13 @@ pub fn derive(topo: &Topology) -> Equations {
             Section::LoadSide,
         );
         let li = b.index_of(t);
-        terms[load.member].push((-1.0, li));
+        b.terms[load.member].push((-1.0, li));
         b.powered.push((li, load.member));
     }
+}
 
-    // --- load side: shafts, wheels, vehicle.
+/// Shafts with final drives, wheels with tires, and the vehicle body.
+fn load_side(b: &mut Builder, topo: &Topology) {
     let mut wheel_drive: Vec<Vec<(Expr, Expr)>> = vec![Vec::new(); topo.wheels.len()]; // (u0, T_shaft)
     let mut wheel_omega = Vec::new();
     let mut wheel_states = Vec::new();
@@ -636,7 +669,7 @@ pub fn derive(topo: &Topology) -> Equations {
             format!("final-drive ratio behind shaft `{}`", shaft.name),
         );
         let uw = b.g.mul(u0, wheel_omega[shaft.to]);
-        let dphi = b.g.sub(omega[shaft.from], uw);
+        let dphi = b.g.sub(b.omega[shaft.from], uw);
         let dphi = b.local(
             format!("dphi_{}", shaft.name),
             dphi,
@@ -656,7 +689,7 @@ pub fn derive(topo: &Topology) -> Equations {
             Section::LoadSide,
         );
         let li = b.index_of(t);
-        terms[shaft.from].push((-1.0, li));
+        b.terms[shaft.from].push((-1.0, li));
         b.powered.push((li, shaft.from));
         wheel_drive[shaft.to].push((u0, t));
     }
@@ -882,9 +915,17 @@ pub fn derive(topo: &Topology) -> Equations {
             b.derivatives[wheel_states[wi]] = Some(dw);
         }
     }
+}
 
-    // --- member balances, system (2).
+/// The member balances J·ω̇ = ΣT (system (2)), the element powers, and the
+/// finished equations.
+fn balances_and_powers(
+    mut b: Builder,
+    topo: &Topology,
+    throttle_input: Option<usize>,
+) -> Equations {
     let mut balances = Vec::new();
+    let terms = std::mem::take(&mut b.terms);
     for (mi, member_terms) in terms.iter().enumerate() {
         let mut sum = Vec::new();
         for &(sign, li) in member_terms {
@@ -892,7 +933,7 @@ pub fn derive(topo: &Topology) -> Equations {
             sum.push(if sign > 0.0 { t } else { b.g.neg(t) });
         }
         let total = b.g.sum(&sum);
-        let acc = b.g.div(total, inertia[mi]);
+        let acc = b.g.div(total, b.inertia[mi]);
         b.derivatives[mi] = Some(acc);
         balances.push(MemberBalance {
             member: mi,
@@ -908,7 +949,7 @@ pub fn derive(topo: &Topology) -> Equations {
     for (li, member) in b.powered.clone() {
         let name = b.locals[li].name.clone();
         let t = b.g.symbol(Symbol::Local(li));
-        let p = b.g.mul(t, omega[member]);
+        let p = b.g.mul(t, b.omega[member]);
         let doc = format!(
             "power of `{name}` delivered to member `{}`",
             topo.members[member].name
