@@ -29,8 +29,9 @@ use orrery::runtime::{Integrator, Method, Options, SampleEvery, System};
 
 use diffsol_model::DiffsolModel;
 use support::{
-    CallCounts, Counting, FdJacobian, LAUNCH_END, SparseLu, form_iteration_matrix,
-    iteration_matrix, launch_initial_state, launch_model, lu_factor, lu_solve, typical_scales,
+    CallCounts, Counting, FdJacobian, LAUNCH_END, OPEN_CLUTCH_BRISTLES, SparseLu,
+    form_iteration_matrix, iteration_matrix, launch_initial_state, launch_model, lu_factor,
+    lu_solve, typical_scales,
 };
 
 /// The step size of the single-step benchmarks (s).
@@ -140,12 +141,15 @@ fn run<S: System<N> + 'static>(
         }
         Solver::DiffsolBdf | Solver::DiffsolTrBdf2 | Solver::DiffsolEsdirk34 => {
             let model = DiffsolModel::new(sys, x);
-            let problem = OdeBuilder::<NalgebraMat<f64>>::new()
+            let mut problem = OdeBuilder::<NalgebraMat<f64>>::new()
                 .t0(0.0)
                 .rtol(tol)
                 .atol([tol])
                 .build_from_eqn(model)
                 .map_err(|e| e.to_string())?;
+            // diffsol's defaults otherwise; the step budget as orrery's
+            // (100 000 instead of 5000, which the tight tolerances exceed).
+            problem.ode_options.max_number_timesteps = 100_000;
             type Ls = NalgebraLU<f64>;
             let stats = match solver {
                 Solver::DiffsolBdf => {
@@ -261,26 +265,57 @@ impl Fixture {
         Fixture { x_mid, reference }
     }
 
-    /// The largest error over all samples and states, each relative to
-    /// max(|reference|, typical magnitude of the state), and the same at the
+    /// The largest error over all samples and the states that act on the
+    /// launch, each relative to max(|reference|, typical magnitude of the
+    /// state); where it occurs (state, time); and the largest error at the
     /// end state alone.
-    fn error(&self, samples: &[[f64; N]]) -> (f64, f64) {
+    fn error(&self, samples: &[[f64; N]]) -> Error {
         let scale = typical_scales();
+        let states: Vec<usize> = (0..N)
+            .filter(|i| !OPEN_CLUTCH_BRISTLES.contains(i))
+            .collect();
         let err = |a: &[f64; N], r: &[f64; N]| {
-            (0..N)
-                .map(|i| (a[i] - r[i]).abs() / r[i].abs().max(scale[i]))
-                .fold(0.0, f64::max)
+            states
+                .iter()
+                .map(|&i| ((a[i] - r[i]).abs() / r[i].abs().max(scale[i]), i))
+                .fold((0.0, 0), |m, e| if e.0 > m.0 { e } else { m })
         };
-        let n = samples.len().min(self.reference.len());
-        let max = (0..n)
-            .map(|k| err(&samples[k], &self.reference[k]))
-            .fold(0.0, f64::max);
-        let end = err(&samples[n - 1], &self.reference[n - 1]);
-        if n != self.reference.len() {
-            (f64::NAN, f64::NAN)
-        } else {
-            (max, end)
+        if samples.len() != self.reference.len() {
+            return Error {
+                max: f64::NAN,
+                state: 0,
+                t: f64::NAN,
+                end: f64::NAN,
+            };
         }
+        let (mut max, mut state, mut t) = (0.0, 0, 0.0);
+        for (k, (a, r)) in samples.iter().zip(&self.reference).enumerate() {
+            let (e, i) = err(a, r);
+            if e > max {
+                (max, state, t) = (e, i, k as f64 * SAMPLE_DT);
+            }
+        }
+        let n = samples.len();
+        let end = err(&samples[n - 1], &self.reference[n - 1]).0;
+        Error { max, state, t, end }
+    }
+}
+
+/// The accuracy of one run against the reference.
+#[derive(Clone, Copy, Debug)]
+struct Error {
+    /// Largest scaled error over the samples.
+    max: f64,
+    /// The state and time where it occurs.
+    state: usize,
+    t: f64,
+    /// Largest scaled error at the end.
+    end: f64,
+}
+
+impl Error {
+    fn at(&self) -> String {
+        format!("{} @ {:.2} s", nine_speed::STATE_NAMES[self.state], self.t)
     }
 }
 
@@ -561,8 +596,7 @@ fn scd(e: f64) -> f64 {
 /// Accuracy and counters of one configuration (an untimed run with samples
 /// and call counts).
 struct Accuracy {
-    max_err: f64,
-    end_err: f64,
+    err: Error,
     counts: RunCounts,
     /// All calls of the generated rhs (finite differences included).
     rhs_calls: u64,
@@ -579,10 +613,8 @@ fn accuracy(fx: &Fixture, solver: Solver, tol: f64) -> Result<Accuracy, String> 
         counts.jacobian = calls.jacobian.get();
     }
     counts.dfdt = calls.dfdt.get();
-    let (max_err, end_err) = fx.error(&samples);
     Ok(Accuracy {
-        max_err,
-        end_err,
+        err: fx.error(&samples),
         counts,
         rhs_calls: calls.rhs.get(),
     })
@@ -761,16 +793,18 @@ fn report(fx: &Fixture, since: SystemTime) {
     println!("\n### The 3 s take-off at rtol = atol = {RTOL:e}\n");
     println!(
         "Error: the largest over the {} samples (every {SAMPLE_DT} s, from each solver's dense \
-         output / interpolation) and the 29 states of |x − x_ref| / max(|x_ref|, typical \
+         output / interpolation) and the states of |x − x_ref| / max(|x_ref|, typical \
          magnitude of the state), x_ref = orrery Rodas5P at rtol = atol = {RTOL_REF:e}; scd = \
-         −log10(error). \"end\": the same at t = 3 s only.\n",
+         −log10(error). All 29 states count except the bristle states z of the open clutches \
+         FC3, FC5 and FC6 (no pressure, so no clamp force: their z acts on nothing). \"end\": \
+         the same at t = 3 s only.\n",
         fx.reference.len()
     );
     println!(
-        "| solver | wall time | × real time | error (scd) | end error (scd) | steps | rejected | \
-         f evals | J evals | LU | Newton its | rhs calls |"
+        "| solver | wall time | × real time | error (scd) | largest at | end error (scd) | steps | \
+         rejected | f evals | J evals | LU | Newton its | rhs calls |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     for solver in launch_solvers() {
         rows.push(Row {
@@ -783,15 +817,16 @@ fn report(fx: &Fixture, since: SystemTime) {
     for r in &rows {
         match &r.acc {
             Ok(a) => println!(
-                "| {} | {} | {} | {:.1e} ({:.2}) | {:.1e} ({:.2}) | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {:.1e} ({:.2}) | {} | {:.1e} ({:.2}) | {} | {} | {} | {} | {} | {} | {} |",
                 r.solver.name(),
                 fmt_ns(r.time),
                 r.time
                     .map_or("–".into(), |t| format!("{:.0}", LAUNCH_END * 1e9 / t)),
-                a.max_err,
-                scd(a.max_err),
-                a.end_err,
-                scd(a.end_err),
+                a.err.max,
+                scd(a.err.max),
+                a.err.at(),
+                a.err.end,
+                scd(a.err.end),
                 a.counts.steps,
                 a.counts.rejected,
                 a.counts.rhs,
@@ -821,8 +856,10 @@ fn report(fx: &Fixture, since: SystemTime) {
 
     // Work–precision sweep.
     println!("\n### Work–precision (rtol = atol swept)\n");
-    println!("| solver | rtol | wall time | error (scd) | steps | f evals | J evals | LU |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!(
+        "| solver | rtol | wall time | error (scd) | largest at | steps | f evals | J evals | LU |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
     let mut sweep = Vec::new();
     for solver in sweep_solvers() {
         for tol in SWEEP {
@@ -830,18 +867,19 @@ fn report(fx: &Fixture, since: SystemTime) {
             let time = launch_time(solver, tol, since);
             match &acc {
                 Ok(a) => println!(
-                    "| {} | {tol:e} | {} | {:.1e} ({:.2}) | {} | {} | {} | {} |",
+                    "| {} | {tol:e} | {} | {:.1e} ({:.2}) | {} | {} | {} | {} | {} |",
                     solver.name(),
                     fmt_ns(time),
-                    a.max_err,
-                    scd(a.max_err),
+                    a.err.max,
+                    scd(a.err.max),
+                    a.err.at(),
                     a.counts.steps,
                     a.counts.rhs,
                     a.counts.jacobian,
                     a.counts.lu
                 ),
                 Err(e) => println!(
-                    "| {} | {tol:e} | {} | failed: {e} | | | | |",
+                    "| {} | {tol:e} | {} | failed: {e} | | | | | |",
                     solver.name(),
                     fmt_ns(time)
                 ),
@@ -864,7 +902,7 @@ fn report(fx: &Fixture, since: SystemTime) {
 /// other side that is at least as accurate.
 fn equal_accuracy(sweep: &[Row]) {
     let ok = |r: &&Row| r.acc.is_ok() && r.time.is_some();
-    let err = |r: &Row| r.acc.as_ref().map_or(f64::INFINITY, |a| a.max_err);
+    let err = |r: &Row| r.acc.as_ref().map_or(f64::INFINITY, |a| a.err.max);
     let cheapest = |solver: Solver, max_err: f64| {
         sweep
             .iter()
@@ -1053,7 +1091,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let benchmarking = args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--test");
     let fx = Fixture::new();
-    let mut c = Criterion::default().configure_from_args();
+    // No plots: they cost time, and criterion's plotters backend needs system fonts.
+    let mut c = Criterion::default().without_plots().configure_from_args();
     micro(&mut c, &fx);
     primitives(&mut c, &fx);
     launches(&mut c);

@@ -65,6 +65,12 @@ impl InputSignals<M> for LaunchInputs {
     }
 }
 
+/// The bristle states of the clutches the launch leaves open (FC3, FC5,
+/// FC6: no pressure command, no initial pressure, so no clamp force): their
+/// z acts on no other state, so errors in them are left out of the accuracy
+/// figures.
+pub const OPEN_CLUTCH_BRISTLES: [usize; 3] = [state::z_FC3, state::z_FC5, state::z_FC6];
+
 /// The launch model: the generated nine-speed model with [`LaunchInputs`].
 pub fn launch_model() -> NineSpeed<LaunchInputs> {
     NineSpeed::new(LaunchInputs)

@@ -62,6 +62,33 @@ fn the_initial_state_satisfies_the_willis_relations() {
     }
 }
 
+#[test]
+fn the_open_clutches_bristles_act_on_nothing() {
+    // Along the launch (here at 0.5 s and at the end) no equation but its
+    // own depends on the bristle state of FC3, FC5 or FC6.
+    let sys = launch_model();
+    let mut x = launch_initial_state();
+    let mut integ = Integrator::new(Options::new(Method::Rodas4)).expect("valid options");
+    let mut jac = [[0.0; N]; N];
+    for (t0, t1) in [(0.0, 0.5), (0.5, LAUNCH_END)] {
+        integ
+            .integrate(&mut launch_model(), t0, &mut x, t1, &mut ())
+            .expect("the launch integrates");
+        sys.jacobian(t1, &x, &mut jac);
+        for &j in &OPEN_CLUTCH_BRISTLES {
+            for i in 0..N {
+                assert!(
+                    i == j || jac[i][j] == 0.0,
+                    "∂f[{}]/∂{} = {} at t = {t1}",
+                    nine_speed::STATE_NAMES[i],
+                    nine_speed::STATE_NAMES[j],
+                    jac[i][j]
+                );
+            }
+        }
+    }
+}
+
 /// The launch state at t = 0.5 s (FC1 slipping), as the micro benchmarks
 /// use.
 fn mid_launch_state() -> [f64; N] {
