@@ -1063,12 +1063,14 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
     };
     println!(
         "\n### The floor\n\nN = {N}; the Jacobian has {} structural non-zeros ({:.1} % of N²), \
-         the iteration matrix {with_diag} with the diagonal. A dense LU costs {} multiply-adds \
-         (the runtime's skips zero multipliers, but fill-in soon makes most rows dense), a dense \
-         substitution {} (N²). Without pivoting, in the natural state order the sparse LU needs \
-         {} multiply-adds (nnz(L+U) = {}); in a minimum-degree order {} multiply-adds with \
-         nnz(L+U) = {} (a fill-in of {}), so a substitution costs {} multiply-adds. Measured, \
-         interpreting that tape: LU {} vs dense {}, substitution {} vs dense {}.",
+         the iteration matrix {with_diag} with the diagonal. A dense LU costs up to {} \
+         multiply-adds (the runtime's skips a zero multiplier, but updates the whole rest of a \
+         row for every non-zero one), a dense substitution {} (N²). Without pivoting, in the \
+         state order the sparse LU needs {} multiply-adds (nnz(L+U) = {}); in a minimum-degree \
+         order {} multiply-adds with nnz(L+U) = {} (a fill-in of {}), so a substitution costs {} \
+         multiply-adds. Measured, interpreting that tape: LU {} vs dense {}, substitution {} vs \
+         dense {}. (Static pivots need the diagonal of 1/(hγ)·I − J to dominate, as it does \
+         here; generated code would keep the dense LU as the fallback.)",
         nine_speed::JACOBIAN_PATTERN.len(),
         100.0 * nine_speed::JACOBIAN_PATTERN.len() as f64 / (N * N) as f64,
         support::dense_lu_multiply_adds(),

@@ -47,12 +47,15 @@ pub const SUBSTEPS: u32 = 50;
 /// bristle of a sticking clutch is a very stiff spring whose slip crosses
 /// zero every few microseconds, and a Rosenbrock step that straddles the
 /// kink of |slip| sees a Jacobian of the wrong branch. Fixed-step Rodas4
-/// from the take-off state was measured to blow up (non-finite stage values
-/// at t ≈ 1.25–1.86 s) with h = 1 ms, 0.5 ms, 0.2 ms, 0.1 ms, 50 µs and
-/// 40 µs, and to reproduce the adaptive solution over the whole 3 s launch
-/// with 30 µs, 25 µs, 20 µs and 10 µs; 20 µs keeps a 1.5× margin. (Rodas5P
-/// and ROS34PW2 behave the same; the adaptive integrator takes steps down
-/// to a few µs at each zero crossing and 2–3 ms elsewhere.)
+/// from the take-off state, the commands held over each step, blows up
+/// (non-finite stage values at t ≈ 1.25–1.29 s) with h = 1 ms, 0.5 ms,
+/// 0.2 ms, 0.1 ms and 50 µs, and reproduces the adaptive solution of the
+/// whole 3 s launch to 1e-7 with 40, 30, 25, 20 and 10 µs (the ignored test
+/// `step_sizes_through_the_lock_up`); fed the ramp continuously, 40 µs
+/// failed too. 20 µs keeps a margin of 2 to 2.5. (Rodas5P and ROS34PW2
+/// behave alike; the adaptive integrator takes steps down to a few µs at
+/// each zero crossing and 2–3 ms elsewhere.) See `BENCHMARKS.md` for the
+/// cost.
 pub const H: f64 = PERIOD / SUBSTEPS as f64;
 
 /// Error tolerances of the step's error estimate (only reported; the fixed

@@ -180,3 +180,89 @@ fn a_step_needs_a_few_kilobytes_of_stack() {
     let w = handle.join().expect("the step fits in 64 KiB");
     assert!(w.is_finite());
 }
+
+/// The take-off commands as continuous signals (the ramp linear, with its
+/// corners as breakpoints), for the adaptive reference.
+struct Ramp;
+
+impl InputSignals<M> for Ramp {
+    fn eval(&self, t: f64, u: &mut [f64; M], du_dt: &mut [f64; M]) {
+        take_off_commands(t).eval(t, u, du_dt);
+        let r = &FC1_RAMP;
+        for k in 1..r.len() {
+            if t >= r[k - 1].0 && t < r[k].0 {
+                du_dt[input::p_cmd_FC1] = (r[k].1 - r[k - 1].1) / (r[k].0 - r[k - 1].0);
+            }
+        }
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        FC1_RAMP.iter().map(|c| c.0).find(|&c| c > t)
+    }
+}
+
+/// The measurement behind [`H`]: fixed-step Rodas4 through the whole 3 s
+/// take-off with several step sizes (the commands held over each step),
+/// against the adaptive integrator. Slow (a few seconds in release), so
+/// ignored: `cargo test -p orrery-firmware --release -- --ignored
+/// --nocapture step_sizes`.
+#[test]
+#[ignore]
+fn step_sizes_through_the_lock_up() {
+    let t_end = 3.0;
+    let mut reference = take_off_state();
+    let mut integ =
+        Integrator::new(Options::new(Method::Rodas4).with_tol(1e-9, 1e-9)).expect("valid options");
+    integ
+        .integrate(
+            &mut NineSpeed::new(Ramp),
+            0.0,
+            &mut reference,
+            t_end,
+            &mut (),
+        )
+        .expect("the adaptive launch runs");
+    let mut passed_h = false;
+    for h in [1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 4e-5, 3e-5, 2.5e-5, 2e-5, 1e-5] {
+        let mut integ = Integrator::<N>::new(Options::fixed(Method::Rodas4, h)).expect("options");
+        let mut model = NineSpeed::new(take_off_commands(0.0));
+        let mut x = take_off_state();
+        let n = (t_end / h + 0.5) as u64;
+        let mut outcome = Ok(());
+        for k in 0..n {
+            let t = k as f64 * h;
+            model.inputs = take_off_commands(t);
+            if let Err(e) = integ.step_fixed(&model, t, &mut x, h) {
+                outcome = Err(e);
+                break;
+            }
+        }
+        let dev = |i: usize| (x[i] - reference[i]).abs() / reference[i].abs().max(1.0);
+        let worst = [state::omega_in, state::omega_c3b4, state::v_vehicle]
+            .map(dev)
+            .into_iter()
+            .fold(0.0, f64::max);
+        let ok = outcome.is_ok() && worst < 1e-3;
+        eprintln!(
+            "h = {h:e}: {}",
+            match outcome {
+                Err(e) => std::format!("fails: {e}"),
+                Ok(()) => std::format!(
+                    "{} (largest relative deviation of ω_in, ω_out, v from the adaptive run: {worst:.1e})",
+                    if ok {
+                        "reproduces the adaptive run"
+                    } else {
+                        "diverges"
+                    }
+                ),
+            }
+        );
+        if h == H {
+            passed_h = ok;
+        }
+    }
+    assert!(
+        passed_h,
+        "the firmware's step size H = {H:e} no longer passes"
+    );
+}
