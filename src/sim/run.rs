@@ -351,6 +351,9 @@ struct Recorder<'a> {
     reached_100: bool,
     progress: &'a mut dyn FnMut(f64),
     last_progress: f64,
+    /// Output indices of (slip, clamp force) per shift element, looked up
+    /// once rather than at every sample.
+    slip_force: Vec<Option<(usize, usize)>>,
 }
 
 /// Gear name as a number for the `gear` column (R = −1, unknown = NaN).
@@ -364,16 +367,9 @@ fn gear_number(gear: &Option<String>) -> f64 {
 
 impl Recorder<'_> {
     fn slip_and_force(&self, out: &[f64], e: usize) -> (f64, f64) {
-        let name = &self.topo.shift_elements[e].name;
-        let slip = OUTPUT_NAMES
-            .iter()
-            .position(|n| *n == format!("slip_{name}"));
-        let force = OUTPUT_NAMES
-            .iter()
-            .position(|n| *n == format!("F_N_{name}"));
-        match (slip, force) {
-            (Some(s), Some(f)) => (out[s], out[f]),
-            _ => (f64::NAN, 0.0),
+        match self.slip_force[e] {
+            Some((s, f)) => (out[s], out[f]),
+            None => (f64::NAN, 0.0),
         }
     }
 }
@@ -594,7 +590,14 @@ pub fn simulate(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<Re
             }
         }
     }
+    let output = |name: String| OUTPUT_NAMES.iter().position(|n| *n == name);
+    let slip_force = topo
+        .shift_elements
+        .iter()
+        .map(|se| output(format!("slip_{}", se.name)).zip(output(format!("F_N_{}", se.name))))
+        .collect();
     let mut rec = Recorder {
+        slip_force,
         topo,
         scenario,
         controller: scenario.controller.as_ref(),
