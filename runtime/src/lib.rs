@@ -81,6 +81,7 @@ mod error;
 mod integrator;
 mod linalg;
 pub mod math;
+pub mod model;
 mod observer;
 mod options;
 mod system;
@@ -88,6 +89,7 @@ pub mod tableau;
 
 pub use error::{Error, Quantity};
 pub use integrator::{Integrator, Stats};
+pub use model::Model;
 pub use observer::{ControlEvery, Observer, SampleAt, SampleEvery, Tstops};
 pub use options::{Controller, Method, Options, Tolerance};
 pub use system::{InputSignals, System};

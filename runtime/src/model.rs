@@ -1,0 +1,535 @@
+//! What a model is, for everything that runs one without knowing it in
+//! advance: the simulator, plots, power flow, sweeps, FMU export.
+//!
+//! Every generated model (a `.gear` file compiled by a build script, a
+//! `transmission!` block) implements [`Model`], and so does the interpreted
+//! model that the command line builds from a `.gear` file at run time. A
+//! consumer reads the layout — which state is which member's speed, which
+//! input commands which shift element, which output is its slip — through the
+//! typed handles of the [`Description`], never by rebuilding names as
+//! strings, and evaluates the equations with explicit inputs through the
+//! slice-level methods of [`Model`].
+//!
+//! `no_std` without `alloc`: generated code holds its description in a
+//! `static` with `&'static str` text; an owner that builds models at run time
+//! (the interpreter) uses `String` text in the same types, which is why they
+//! are generic over the text type `S`.
+
+macro_rules! handle {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub struct $name(pub u32);
+
+        impl $name {
+            /// The position in its list.
+            #[inline]
+            pub const fn index(self) -> usize {
+                self.0 as usize
+            }
+        }
+    };
+}
+
+handle!(
+    /// A state x_i.
+    StateId
+);
+handle!(
+    /// An input u_k.
+    InputId
+);
+handle!(
+    /// A named output (every torque, power, slip, friction coefficient, …).
+    OutputId
+);
+handle!(
+    /// A parameter (a field of the generated `Params`).
+    ParamId
+);
+handle!(
+    /// A member (a rotating body: gear-set elements joined together).
+    MemberId
+);
+handle!(
+    /// A shift element (clutch or brake).
+    ElementId
+);
+
+/// What a state variable is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StateKind {
+    /// Angular speed of a member, rad/s.
+    MemberSpeed,
+    /// Twist ∫Δω dt of a gear set's compliant element, rad.
+    GearSetTwist,
+    /// LuGre bristle state z of a shift element, rad.
+    FrictionState,
+    /// Booster pressure of a shift element, Pa.
+    Pressure,
+    /// Twist of a compliant shaft, rad.
+    ShaftTwist,
+    /// Angular speed of a wheel, rad/s.
+    WheelSpeed,
+    /// Vehicle velocity, m/s.
+    VehicleSpeed,
+    /// An energy-audit quadrature ∫P dt, J.
+    Energy,
+}
+
+/// What an input signal is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum InputKind {
+    /// Engine throttle, 0..1 of the full-load torque.
+    Throttle,
+    /// Commanded booster pressure of a shift element, Pa.
+    PressureCommand(ElementId),
+}
+
+/// What a named output is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OutputKind {
+    /// A torque, N·m.
+    Torque,
+    /// A power, W.
+    Power,
+    /// A speed or speed discrepancy (slip, Δω, twist rate), rad/s.
+    Speed,
+    /// A friction coefficient, 1.
+    FrictionCoefficient,
+    /// A force (clamp force, tire force, …), N.
+    Force,
+    /// Anything else (rates of internal states, dimensionless slips).
+    Other,
+}
+
+/// A state, input or output: its name, unit, kind and a one-line description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variable<S, K> {
+    /// Identifier (`omega_in`, `p_cmd_FC1`, `T_FC1`): CSV column, FMI name.
+    pub name: S,
+    /// SI unit.
+    pub unit: &'static str,
+    /// What it is.
+    pub kind: K,
+    /// One line for people.
+    pub doc: S,
+}
+
+/// A parameter with the declaration's value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parameter<S> {
+    /// Field name (`J_in`, `k_EG1`, `A_FC1`).
+    pub name: S,
+    /// SI unit.
+    pub unit: &'static str,
+    /// Value in the declaration.
+    pub default: f64,
+    /// One line for people.
+    pub doc: S,
+}
+
+/// How a member takes part in the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MemberRole {
+    /// The input member (engine side).
+    Input,
+    /// An output member (load side).
+    Output,
+    /// Any other member.
+    Inner,
+}
+
+/// A member with its speed state and inertia parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Member<S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Input, output or inner.
+    pub role: MemberRole,
+    /// Its angular speed.
+    pub speed: StateId,
+    /// Its inertia.
+    pub inertia: ParamId,
+}
+
+/// Simple (sun, planets, ring) or double-pinion gear set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GearSetKind {
+    /// Sun – planet – ring; carrier speed (ω_a + k·ω_c)/(1 + k).
+    Simple,
+    /// Sun – planet – planet – ring.
+    DoublePinion,
+}
+
+/// A gear set (three-element differential mechanism, eq. (1)). Ports are in
+/// the order sun (a), carrier (b), ring (c).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GearSet<S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Simple or double-pinion.
+    pub kind: GearSetKind,
+    /// Members on the sun, carrier and ring.
+    pub ports: [MemberId; 3],
+    /// Port (0, 1, 2) that carries the compliant element.
+    pub compliant_port: u8,
+    /// Twist of the compliant element.
+    pub twist: StateId,
+    /// Ring/sun tooth ratio k.
+    pub ratio: ParamId,
+    /// Stiffness of the compliant element.
+    pub stiffness: ParamId,
+    /// Damping of the compliant element.
+    pub damping: ParamId,
+    /// Speed discrepancy Δω.
+    pub discrepancy: OutputId,
+    /// Torques the set exerts on its sun, carrier and ring members.
+    pub torques: [OutputId; 3],
+    /// Powers delivered to the sun, carrier and ring members (T·ω).
+    pub powers: [OutputId; 3],
+}
+
+/// A set of shift elements (at most 64 in a model), as in a gear's row of
+/// the shift matrix.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct ElementSet(pub u64);
+
+impl ElementSet {
+    /// No element.
+    pub const EMPTY: ElementSet = ElementSet(0);
+
+    /// Whether `e` is in the set.
+    pub const fn contains(self, e: ElementId) -> bool {
+        e.0 < 64 && self.0 & (1 << e.0) != 0
+    }
+
+    /// The set with `e` added.
+    pub const fn with(self, e: ElementId) -> ElementSet {
+        ElementSet(self.0 | (1 << e.0))
+    }
+
+    /// Elements in `self` but not in `other`.
+    pub const fn minus(self, other: ElementSet) -> ElementSet {
+        ElementSet(self.0 & !other.0)
+    }
+
+    /// Number of elements.
+    pub const fn len(self) -> usize {
+        self.0.count_ones() as usize
+    }
+
+    /// Whether the set is empty.
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The elements, in index order.
+    pub fn iter(self) -> impl Iterator<Item = ElementId> {
+        (0..64u32)
+            .filter(move |i| self.0 & (1 << i) != 0)
+            .map(ElementId)
+    }
+}
+
+/// A friction clutch (between two members) or brake (member to housing):
+/// booster, pressure lag and LuGre link.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShiftElement<'a, S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Member on the `from` side; `None` for a brake (the housing).
+    pub from: Option<MemberId>,
+    /// Member on the `to` side (slip = ω_from − ω_to).
+    pub to: MemberId,
+    /// Its pressure-command input.
+    pub command: InputId,
+    /// Its booster pressure.
+    pub pressure: StateId,
+    /// Its LuGre bristle state.
+    pub bristle: StateId,
+    /// Slip speed ω_from − ω_to.
+    pub slip: OutputId,
+    /// Clamp force F_N.
+    pub clamp_force: OutputId,
+    /// Friction coefficient μ_f.
+    pub friction_coefficient: OutputId,
+    /// Friction torque (+ on `to`, − on `from`).
+    pub torque: OutputId,
+    /// Power dissipated, T·ω_slip.
+    pub power: OutputId,
+    /// Piston area A_p.
+    pub piston: ParamId,
+    /// Return-spring force F_spr.
+    pub spring: ParamId,
+    /// Effective friction radius.
+    pub radius: ParamId,
+    /// Number of friction faces.
+    pub faces: ParamId,
+    /// LuGre stiffness σ0.
+    pub sigma0: ParamId,
+    /// Static friction curve μ_fs over |ω_slip| (rad/s ⇒ 1), as declared.
+    pub friction_curve: &'a [(f64, f64)],
+}
+
+impl<S> ShiftElement<'_, S> {
+    /// Whether the element is a brake (to the housing).
+    pub fn is_brake(&self) -> bool {
+        self.from.is_none()
+    }
+}
+
+/// A row of the shift matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gear<S> {
+    /// Name (`R`, `1`, … `9`, or any identifier).
+    pub name: S,
+    /// The engaged elements.
+    pub elements: ElementSet,
+}
+
+/// The engine on the input member.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Engine<'a> {
+    /// Member it drives.
+    pub member: MemberId,
+    /// The throttle input.
+    pub throttle: InputId,
+    /// Its torque (throttle × full-load curve).
+    pub torque: OutputId,
+    /// Full-load curve as declared (rad/s ⇒ N·m).
+    pub curve: &'a [(f64, f64)],
+}
+
+/// A viscous test-rig load T = d·ω on a member.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigLoad<S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Member it brakes.
+    pub member: MemberId,
+    /// Viscous coefficient d.
+    pub viscous: ParamId,
+    /// The torque it takes.
+    pub torque: OutputId,
+}
+
+/// A compliant shaft from an output member through a final drive to a wheel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shaft<S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Member it leaves.
+    pub from: MemberId,
+    /// Index of its wheel in [`Vehicle::wheels`].
+    pub wheel: u32,
+    /// Its twist.
+    pub twist: StateId,
+    /// Torsional stiffness.
+    pub stiffness: ParamId,
+    /// Final-drive ratio (member speed / wheel speed).
+    pub ratio: ParamId,
+    /// Its torque on the member side.
+    pub torque: OutputId,
+}
+
+/// A wheel with its tire.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wheel<S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Its angular speed.
+    pub speed: StateId,
+    /// Its inertia.
+    pub inertia: ParamId,
+    /// Rolling radius.
+    pub radius: ParamId,
+}
+
+/// The vehicle on the load side: shafts, wheels and body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vehicle<'a, S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Body velocity.
+    pub velocity: StateId,
+    /// Body mass.
+    pub mass: ParamId,
+    /// Shafts.
+    pub shafts: &'a [Shaft<S>],
+    /// Wheels.
+    pub wheels: &'a [Wheel<S>],
+}
+
+/// Which energy flow an audit quadrature integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AuditChannel {
+    /// Work of the engine on the input member.
+    Engine,
+    /// Dissipated in the clutches and brakes.
+    Clutches,
+    /// Dissipated in the gear-set dampers.
+    GearDampers,
+    /// Dissipated in the shaft dampers.
+    ShaftDampers,
+    /// Dissipated by tire slip.
+    TireSlip,
+    /// Taken by rolling resistance.
+    Rolling,
+    /// Taken by air drag.
+    Drag,
+    /// Taken by viscous rig loads.
+    Loads,
+}
+
+/// An energy-audit quadrature state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Audit {
+    /// The channel.
+    pub channel: AuditChannel,
+    /// Its ∫P dt state.
+    pub state: StateId,
+}
+
+/// Everything a consumer needs to know about a model's layout.
+#[derive(Clone, Copy, Debug)]
+pub struct Description<'a, S> {
+    /// The model's name (`NineSpeed`, `NineSpeedAudit`).
+    pub name: S,
+    /// The declaration's source text (what analyses such as statics and
+    /// power flow start from).
+    pub source: S,
+    /// States, in state-vector order.
+    pub states: &'a [Variable<S, StateKind>],
+    /// Inputs, in input-vector order.
+    pub inputs: &'a [Variable<S, InputKind>],
+    /// Named outputs, in output order.
+    pub outputs: &'a [Variable<S, OutputKind>],
+    /// Parameters, in parameter order.
+    pub params: &'a [Parameter<S>],
+    /// Members, in declaration order (their speeds are the first states).
+    pub members: &'a [Member<S>],
+    /// Gear sets.
+    pub gear_sets: &'a [GearSet<S>],
+    /// Clutches and brakes.
+    pub shift_elements: &'a [ShiftElement<'a, S>],
+    /// The shift matrix.
+    pub gears: &'a [Gear<S>],
+    /// The input member.
+    pub input_member: MemberId,
+    /// The output members.
+    pub output_members: &'a [MemberId],
+    /// The engine, if declared.
+    pub engine: Option<Engine<'a>>,
+    /// Viscous rig loads (a test-rig load side).
+    pub rig_loads: &'a [RigLoad<S>],
+    /// The vehicle, if the load side is one.
+    pub vehicle: Option<Vehicle<'a, S>>,
+    /// Energy-audit quadratures (empty unless this is an audit variant).
+    pub audit: &'a [Audit],
+    /// Structural non-zeros (row, column) of ∂f/∂x, row-major.
+    pub jacobian_pattern: &'a [(u32, u32)],
+}
+
+impl<'a, S: AsRef<str>> Description<'a, S> {
+    /// Number of states.
+    pub fn n(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Number of inputs.
+    pub fn m(&self) -> usize {
+        self.inputs.len()
+    }
+
+    /// The state called `name`.
+    pub fn state(&self, name: &str) -> Option<StateId> {
+        position(self.states.iter().map(|v| v.name.as_ref()), name).map(StateId)
+    }
+
+    /// The input called `name`.
+    pub fn input(&self, name: &str) -> Option<InputId> {
+        position(self.inputs.iter().map(|v| v.name.as_ref()), name).map(InputId)
+    }
+
+    /// The output called `name`.
+    pub fn output(&self, name: &str) -> Option<OutputId> {
+        position(self.outputs.iter().map(|v| v.name.as_ref()), name).map(OutputId)
+    }
+
+    /// The parameter called `name`.
+    pub fn param(&self, name: &str) -> Option<ParamId> {
+        position(self.params.iter().map(|v| v.name.as_ref()), name).map(ParamId)
+    }
+
+    /// The member called `name`.
+    pub fn member(&self, name: &str) -> Option<MemberId> {
+        position(self.members.iter().map(|v| v.name.as_ref()), name).map(MemberId)
+    }
+
+    /// The shift element called `name`.
+    pub fn shift_element(&self, name: &str) -> Option<ElementId> {
+        position(self.shift_elements.iter().map(|v| v.name.as_ref()), name).map(ElementId)
+    }
+
+    /// The gear called `name`.
+    pub fn gear(&self, name: &str) -> Option<&'a Gear<S>> {
+        self.gears.iter().find(|g| g.name.as_ref() == name)
+    }
+
+    /// The audit quadrature of `channel`, if this is an audit variant.
+    pub fn audit_state(&self, channel: AuditChannel) -> Option<StateId> {
+        self.audit
+            .iter()
+            .find(|a| a.channel == channel)
+            .map(|a| a.state)
+    }
+
+    /// The states of `kind`, in state order.
+    pub fn states_of(&self, kind: StateKind) -> impl Iterator<Item = StateId> + '_ {
+        self.states
+            .iter()
+            .enumerate()
+            .filter(move |(_, v)| v.kind == kind)
+            .map(|(i, _)| StateId(i as u32))
+    }
+}
+
+fn position<'s>(mut names: impl Iterator<Item = &'s str>, name: &str) -> Option<u32> {
+    names.position(|n| n == name).map(|i| i as u32)
+}
+
+/// A model that can be run without knowing it at compile time.
+///
+/// The evaluation methods take the inputs u and their rates du/dt
+/// explicitly (the consumer owns the input signals) and slices of the
+/// model's dimensions: `x`, `dx`, `ft` of length N, `u`, `du` of length M,
+/// `jac` of length N·N (dense, row-major, every entry written), `out` of the
+/// number of outputs. A slice of another length is a programming error and
+/// panics.
+pub trait Model {
+    /// The text type of the description (`&'static str` for generated
+    /// models, `String` for models built at run time).
+    type Text: AsRef<str>;
+
+    /// The model's layout.
+    fn description(&self) -> Description<'_, Self::Text>;
+
+    /// The current value of parameter `p`.
+    fn param(&self, p: ParamId) -> f64;
+
+    /// Sets parameter `p` (no check: the caller validates values).
+    fn set_param(&mut self, p: ParamId, value: f64);
+
+    /// ẋ = f(t, x, u).
+    fn rhs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], dx: &mut [f64]);
+
+    /// ∂f/∂x, dense row-major, every entry written.
+    fn jacobian(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], jac: &mut [f64]);
+
+    /// ∂f/∂t = Σ_k ∂f/∂u_k · du_k/dt.
+    fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]);
+
+    /// Every named output at (t, x, u).
+    fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]);
+}
