@@ -37,6 +37,7 @@ fn results(scenario: &str, duration: f64, samples: usize, columns: &[Spec<'_>]) 
         data,
         events: Vec::new(),
         stats: RunStats::default(),
+        layout: Default::default(),
     }
 }
 

@@ -8,7 +8,7 @@ pub mod results;
 pub mod run;
 
 pub use powerflow::steady_state_power_flow;
-pub use results::{Column, Event, Results, RunStats};
+pub use results::{Column, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats};
 pub use run::{SimError, simulate};
 pub use scenario::Scenario;
 pub mod scenario;

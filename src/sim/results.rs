@@ -62,6 +62,69 @@ pub struct Results {
     pub events: Vec<Event>,
     /// Integrator statistics.
     pub stats: RunStats,
+    /// Which columns hold which quantity of the model (for plots, power
+    /// flow and metrics, which must not rebuild column names).
+    #[serde(skip)]
+    pub layout: Layout,
+}
+
+/// The columns of one shift element.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ElementColumns {
+    /// The element's name.
+    pub name: String,
+    /// Whether it is a brake (slip 0 − ω: μ and torque are negative while
+    /// the member turns forward).
+    pub brake: bool,
+    /// Commanded pressure (input), Pa.
+    pub command: usize,
+    /// Booster pressure (state), Pa.
+    pub pressure: usize,
+    /// Slip speed, rad/s.
+    pub slip: usize,
+    /// Friction coefficient.
+    pub friction_coefficient: usize,
+    /// Friction torque, N·m.
+    pub torque: usize,
+    /// Dissipated power, W.
+    pub power: usize,
+}
+
+/// The columns of one gear set.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GearSetColumns {
+    /// The set's name.
+    pub name: String,
+    /// Power delivered to the sun, carrier and ring members, W.
+    pub powers: [usize; 3],
+    /// Torque on the sun, carrier and ring members, N·m.
+    pub torques: [usize; 3],
+}
+
+/// Column indices of the quantities every figure and analysis reads, built
+/// by the simulator from the model's description.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Layout {
+    /// Speed of the input member, rad/s.
+    pub input_speed: usize,
+    /// Name of the input member.
+    pub input_member: String,
+    /// Speed of the (first) output member, rad/s.
+    pub output_speed: usize,
+    /// Name of the output member.
+    pub output_member: String,
+    /// Speed of every member (`(name, column)`), in member order.
+    pub member_speeds: Vec<(String, usize)>,
+    /// Vehicle velocity, m/s, if the load side is a vehicle.
+    pub vehicle_velocity: Option<usize>,
+    /// The gear the controller is in (number; R = −1).
+    pub gear: usize,
+    /// Engine torque, N·m, if the model has an engine.
+    pub engine_torque: Option<usize>,
+    /// Shift elements, in model order.
+    pub elements: Vec<ElementColumns>,
+    /// Gear sets, in model order.
+    pub gear_sets: Vec<GearSetColumns>,
 }
 
 impl Results {

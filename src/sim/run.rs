@@ -642,5 +642,6 @@ pub fn simulate(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<Re
             lu_decomps: stats.lu_decomps,
             wall_time_s: wall,
         },
+        layout: Default::default(),
     })
 }
