@@ -125,6 +125,9 @@ pub struct Layout {
     pub elements: Vec<ElementColumns>,
     /// Gear sets, in model order.
     pub gear_sets: Vec<GearSetColumns>,
+    /// Kinematic input/output speed ratio of every gear of the shift matrix
+    /// that has one (`(gear name, ratio)`, table order).
+    pub gear_ratios: Vec<(String, f64)>,
 }
 
 impl Results {
