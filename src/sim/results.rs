@@ -76,6 +76,11 @@ pub struct ElementColumns {
     /// Whether it is a brake (slip 0 − ω: μ and torque are negative while
     /// the member turns forward).
     pub brake: bool,
+    /// The member on its `from` side and that member's speed column
+    /// (`None` for a brake: the housing).
+    pub from: Option<(String, usize)>,
+    /// The member on its `to` side and that member's speed column.
+    pub to: (String, usize),
     /// Commanded pressure (input), Pa.
     pub command: usize,
     /// Booster pressure (state), Pa.
@@ -99,6 +104,8 @@ pub struct GearSetColumns {
     pub powers: [usize; 3],
     /// Torque on the sun, carrier and ring members, N·m.
     pub torques: [usize; 3],
+    /// The members on the sun, carrier and ring, with their speed columns.
+    pub members: [(String, usize); 3],
 }
 
 /// Column indices of the quantities every figure and analysis reads, built
