@@ -77,6 +77,18 @@ pub enum Error {
         /// The absolute tolerance given.
         atol: f64,
     },
+    /// A slice has the wrong length for the system's dimension (run-time
+    /// dimension front end: the state, per-component tolerances, or a
+    /// system whose [`DynSystem::dim`](crate::DynSystem::dim) changed in a
+    /// control callback).
+    DimensionMismatch {
+        /// What has the wrong length, e.g. `"x"` or `"DynOptions::rtol"`.
+        name: &'static str,
+        /// The length needed (the system's dimension).
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
     /// Another argument or option is invalid.
     InvalidArgument {
         /// Its name, e.g. `"t_end"` or `"Options::hmax"`.
@@ -96,7 +108,9 @@ impl Error {
             | Error::NonFinite { t, .. }
             | Error::Singular { t, .. }
             | Error::TooManySteps { t, .. } => Some(t),
-            Error::InvalidTolerance { .. } | Error::InvalidArgument { .. } => None,
+            Error::InvalidTolerance { .. }
+            | Error::DimensionMismatch { .. }
+            | Error::InvalidArgument { .. } => None,
         }
     }
 
@@ -134,6 +148,14 @@ impl fmt::Display for Error {
                 f,
                 "invalid tolerance for component {index}: rtol = {rtol:e}, atol = {atol:e} \
                  (need finite rtol >= 0 and atol > 0)"
+            ),
+            Error::DimensionMismatch {
+                name,
+                expected,
+                found,
+            } => write!(
+                f,
+                "{name} has length {found}, but the system's dimension is {expected}"
             ),
             Error::InvalidArgument {
                 name,

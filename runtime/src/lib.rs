@@ -1,7 +1,9 @@
 //! The orrery runtime: what a generated transmission model needs at run time.
 //!
-//! `#![no_std]` and without `alloc`, so the same model and integrator run in a
-//! desktop simulation and inside a controller's firmware.
+//! `#![no_std]` and, by default, without `alloc`, so the same model and
+//! integrator run in a desktop simulation and inside a controller's
+//! firmware. The optional feature `alloc` adds [`DynIntegrator`] (below),
+//! the only part that needs a heap.
 //!
 //! * [`System`] — the trait every generated model (and every hand-written test
 //!   problem) implements: right-hand side, analytic Jacobian, time derivative.
@@ -13,6 +15,20 @@
 //!   with the step-size control of Hairer's `rodas.f` ([`Controller::Hairer`])
 //!   or a PI controller, dense output, breakpoints, control callbacks and a
 //!   fixed-step mode. All work space lives in the integrator: no heap.
+//! * [`DynSystem`], [`DynObserver`] — the same interfaces over slices, for
+//!   systems whose dimension is known only at run time (a model interpreted
+//!   from a `.gear` file); always available, no allocator needed.
+//! * `DynIntegrator` with `DynOptions` (feature `alloc`) — the integrator
+//!   for a [`DynSystem`]: the same algorithm, options and bit-for-bit the
+//!   same results as [`Integrator`], with its work space in `Vec`s sized to
+//!   [`DynSystem::dim`] when an integration starts. Wrong lengths (state,
+//!   per-component tolerances) are [`Error::DimensionMismatch`].
+//!
+//!   Both integrators are thin front ends of one Rosenbrock core written
+//!   over slices ([`rosenbrock`]), so the step-size control, dense output,
+//!   stops and error handling exist once and cannot drift apart; the
+//!   const-generic front end keeps compile-time loop bounds (the core is
+//!   generic over the dimension's kind), so it is as fast as before.
 //! * [`math`] — the float functions generated code may call (a `libm` shim:
 //!   `core` has no `sqrt`, `exp`, …) plus smooth table interpolation.
 //!
@@ -77,6 +93,11 @@
 // engineers and stays as it is) use a plain range comparison.
 #![cfg_attr(test, allow(clippy::manual_range_contains))]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
+#[cfg(feature = "alloc")]
+mod dynamic;
 mod error;
 mod integrator;
 mod linalg;
@@ -84,12 +105,15 @@ pub mod math;
 pub mod model;
 mod observer;
 mod options;
+pub mod rosenbrock;
 mod system;
 pub mod tableau;
 
+#[cfg(feature = "alloc")]
+pub use dynamic::{DynIntegrator, DynOptions, DynTolerance};
 pub use error::{Error, Quantity};
 pub use integrator::{Integrator, Stats};
 pub use model::Model;
-pub use observer::{ControlEvery, Observer, SampleAt, SampleEvery, Tstops};
+pub use observer::{ControlEvery, DynObserver, Observer, SampleAt, SampleEvery, Tstops};
 pub use options::{Controller, Method, Options, Tolerance};
-pub use system::{InputSignals, System};
+pub use system::{DynSystem, InputSignals, System};

@@ -59,6 +59,51 @@ pub trait Observer<S, const N: usize> {
 /// The observer that observes nothing.
 impl<S, const N: usize> Observer<S, N> for () {}
 
+/// Callbacks of [`DynIntegrator::integrate`](crate::DynIntegrator), the
+/// run-time-dimension front end: the same methods, defaults and semantics
+/// as [`Observer`], with states as slices of length
+/// [`DynSystem::dim`](crate::DynSystem::dim). Needs no allocator.
+///
+/// (The shared Rosenbrock core calls its observers through this trait;
+/// `Integrator<N>` adapts an [`Observer`] to it.)
+pub trait DynObserver<S> {
+    /// The k-th requested sample time, see [`Observer::sample_time`].
+    fn sample_time(&self, t0: f64, k: usize) -> Option<f64> {
+        let _ = (t0, k);
+        None
+    }
+
+    /// The state at a requested sample time.
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
+        let _ = (t, x);
+    }
+
+    /// Period of the control callback, if any (finite, > 0).
+    fn control_period(&self) -> Option<f64> {
+        None
+    }
+
+    /// Called at every control time with the state there; may change the
+    /// system (but not its dimension).
+    fn on_control(&mut self, t: f64, x: &[f64], sys: &mut S) {
+        let _ = (t, x, sys);
+    }
+
+    /// The first extra stop strictly after `t`, if any.
+    fn next_stop(&self, t: f64) -> Option<f64> {
+        let _ = t;
+        None
+    }
+
+    /// Called after every accepted step with its end time and state.
+    fn on_step(&mut self, t: f64, x: &[f64]) {
+        let _ = (t, x);
+    }
+}
+
+/// The observer that observes nothing.
+impl<S> DynObserver<S> for () {}
+
 /// Samples at t₀, t₀ + dt, t₀ + 2dt, … (computed as t₀ + k·dt, so without
 /// drift), passed to `sink(t, &x)`.
 #[derive(Clone, Copy, Debug)]
@@ -90,6 +135,20 @@ impl<S, const N: usize, F: FnMut(f64, &[f64; N])> Observer<S, N> for SampleEvery
     }
 }
 
+impl<S, F: FnMut(f64, &[f64])> DynObserver<S> for SampleEvery<F> {
+    fn sample_time(&self, t0: f64, k: usize) -> Option<f64> {
+        if self.dt > 0.0 && crate::math::is_finite(self.dt) {
+            Some(t0 + k as f64 * self.dt)
+        } else {
+            None
+        }
+    }
+
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
+        (self.sink)(t, x);
+    }
+}
+
 /// Samples at the given times (non-decreasing), passed to `sink(t, &x)`.
 #[derive(Clone, Copy, Debug)]
 pub struct SampleAt<'a, F> {
@@ -112,6 +171,16 @@ impl<S, const N: usize, F: FnMut(f64, &[f64; N])> Observer<S, N> for SampleAt<'_
     }
 
     fn on_sample(&mut self, t: f64, x: &[f64; N]) {
+        (self.sink)(t, x);
+    }
+}
+
+impl<S, F: FnMut(f64, &[f64])> DynObserver<S> for SampleAt<'_, F> {
+    fn sample_time(&self, _t0: f64, k: usize) -> Option<f64> {
+        self.times.get(k).copied()
+    }
+
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
         (self.sink)(t, x);
     }
 }
@@ -142,11 +211,27 @@ impl<S, const N: usize, F: FnMut(f64, &[f64; N], &mut S)> Observer<S, N> for Con
     }
 }
 
+impl<S, F: FnMut(f64, &[f64], &mut S)> DynObserver<S> for ControlEvery<F> {
+    fn control_period(&self) -> Option<f64> {
+        Some(self.period)
+    }
+
+    fn on_control(&mut self, t: f64, x: &[f64], sys: &mut S) {
+        (self.control)(t, x, sys);
+    }
+}
+
 /// Extra stops at the given times (increasing): steps end exactly there.
 #[derive(Clone, Copy, Debug)]
 pub struct Tstops<'a>(pub &'a [f64]);
 
 impl<S, const N: usize> Observer<S, N> for Tstops<'_> {
+    fn next_stop(&self, t: f64) -> Option<f64> {
+        self.0.iter().copied().find(|&s| s > t)
+    }
+}
+
+impl<S> DynObserver<S> for Tstops<'_> {
     fn next_stop(&self, t: f64) -> Option<f64> {
         self.0.iter().copied().find(|&s| s > t)
     }

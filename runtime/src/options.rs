@@ -3,7 +3,7 @@
 //! [`Integrator`]: crate::Integrator
 
 use crate::error::Error;
-use crate::math::is_finite;
+use crate::rosenbrock::{Settings, tolerance_ok, validate_tolerances};
 
 /// The Rosenbrock method (see [`crate::tableau`] for the coefficients and
 /// their sources).
@@ -97,11 +97,9 @@ impl<const N: usize> Tolerance<N> {
 
     /// Checks that every tolerance is finite, rtol ≥ 0 and atol > 0.
     pub fn validate(&self) -> Result<(), Error> {
-        let ok =
-            |rtol: f64, atol: f64| is_finite(rtol) && is_finite(atol) && rtol >= 0.0 && atol > 0.0;
-        match *self {
-            Tolerance::Scalar { rtol, atol } => {
-                if ok(rtol, atol) {
+        match self {
+            &Tolerance::Scalar { rtol, atol } => {
+                if tolerance_ok(rtol, atol) {
                     Ok(())
                 } else {
                     Err(Error::InvalidTolerance {
@@ -111,18 +109,7 @@ impl<const N: usize> Tolerance<N> {
                     })
                 }
             }
-            Tolerance::PerComponent { rtol, atol } => {
-                for i in 0..N {
-                    if !ok(rtol[i], atol[i]) {
-                        return Err(Error::InvalidTolerance {
-                            index: i,
-                            rtol: rtol[i],
-                            atol: atol[i],
-                        });
-                    }
-                }
-                Ok(())
-            }
+            Tolerance::PerComponent { rtol, atol } => validate_tolerances(rtol, atol),
         }
     }
 }
@@ -248,46 +235,25 @@ impl<const N: usize> Options<N> {
     /// Checks every option.
     pub fn validate(&self) -> Result<(), Error> {
         self.tol.validate()?;
-        let bad = |name, value, requirement| {
-            Err(Error::InvalidArgument {
-                name,
-                value,
-                requirement,
-            })
-        };
-        if let Some(h0) = self.h0 {
-            if !(is_finite(h0) && h0 > 0.0) {
-                return bad("Options::h0", h0, "must be finite and > 0");
-            }
+        self.settings(&[], &[]).validate()
+    }
+
+    /// The options as the shared core reads them, with these tolerances.
+    pub(crate) fn settings<'a>(&self, rtol: &'a [f64], atol: &'a [f64]) -> Settings<'a> {
+        Settings {
+            method: self.method,
+            controller: self.controller,
+            rtol,
+            atol,
+            h0: self.h0,
+            hmax: self.hmax,
+            hmin: self.hmin,
+            max_steps: self.max_steps,
+            fixed_step: self.fixed_step,
+            safety: self.safety,
+            fac_min: self.fac_min,
+            fac_max: self.fac_max,
+            max_singular: self.max_singular,
         }
-        if let Some(hmax) = self.hmax {
-            if hmax.is_nan() || hmax <= 0.0 {
-                return bad("Options::hmax", hmax, "must be > 0");
-            }
-        }
-        if !(is_finite(self.hmin) && self.hmin >= 0.0) {
-            return bad("Options::hmin", self.hmin, "must be finite and >= 0");
-        }
-        if self.max_steps == 0 {
-            return bad("Options::max_steps", 0.0, "must be >= 1");
-        }
-        if let Some(h) = self.fixed_step {
-            if !(is_finite(h) && h > 0.0) {
-                return bad("Options::fixed_step", h, "must be finite and > 0");
-            }
-        }
-        if !(self.safety > 0.0 && self.safety <= 1.0) {
-            return bad("Options::safety", self.safety, "must be in (0, 1]");
-        }
-        if !(self.fac_min > 0.0 && self.fac_min < 1.0) {
-            return bad("Options::fac_min", self.fac_min, "must be in (0, 1)");
-        }
-        if !(self.fac_max > 1.0 && is_finite(self.fac_max)) {
-            return bad("Options::fac_max", self.fac_max, "must be finite and > 1");
-        }
-        if self.max_singular == 0 {
-            return bad("Options::max_singular", 0.0, "must be >= 1");
-        }
-        Ok(())
     }
 }

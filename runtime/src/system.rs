@@ -32,6 +32,46 @@ pub trait System<const N: usize> {
     }
 }
 
+/// A first-order ODE system x' = f(t, x) whose dimension is known only at
+/// run time (a model interpreted from a `.gear` file, say).
+///
+/// The slice counterpart of [`System`], integrated by
+/// [`DynIntegrator`](crate::DynIntegrator) (feature `alloc`). The trait
+/// itself needs no allocator: the buffers are the integrator's. Both kinds
+/// of system go through the same Rosenbrock core, so a `DynSystem` and a
+/// `System<N>` with the same f give bit-for-bit the same trajectory.
+///
+/// Every slice passed in has length [`dim`](Self::dim) (the Jacobian
+/// `dim()²`).
+pub trait DynSystem {
+    /// The dimension n. It must not change during an integration (the
+    /// integrator reports [`Error::DimensionMismatch`](crate::Error) if a
+    /// control callback changes it).
+    fn dim(&self) -> usize;
+
+    /// Writes f(t, x) into `dx`.
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
+
+    /// Writes the Jacobian ∂f/∂x into `jac`, dense and row-major:
+    /// `jac[i * n + j] = ∂f_i/∂x_j`. Every entry must be written (zeros
+    /// included).
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]);
+
+    /// Writes the explicit time derivative ∂f/∂t into `ft`; the default is
+    /// an autonomous system, ∂f/∂t = 0.
+    fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
+        let _ = (t, x);
+        ft.fill(0.0);
+    }
+
+    /// The first time strictly after `t` at which f has a kink, if any
+    /// (see [`System::next_breakpoint`]).
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let _ = t;
+        None
+    }
+}
+
 /// `M` input signals u(t) of a model, with their time derivatives.
 ///
 /// Generated models are generic over their inputs, so a test can pass
