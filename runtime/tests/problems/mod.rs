@@ -70,6 +70,7 @@ pub fn rtol_of(m: u32) -> f64 {
 }
 
 /// HIRES (n = 8), t in [0, 321.8122].
+#[derive(Clone, Copy, Debug)]
 pub struct Hires;
 
 impl Hires {
@@ -136,6 +137,7 @@ impl System<8> for Hires {
 }
 
 /// ROBER (n = 3), t in [0, 1e11].
+#[derive(Clone, Copy, Debug)]
 pub struct Rober;
 
 impl Rober {
@@ -169,6 +171,7 @@ impl System<3> for Rober {
 }
 
 /// VDPOL (n = 2, scaled form, ε = 1e-6), t in [0, 2].
+#[derive(Clone, Copy, Debug)]
 pub struct Vdpol;
 
 impl Vdpol {
@@ -200,6 +203,7 @@ impl System<2> for Vdpol {
 }
 
 /// POLLU (n = 20), t in [0, 60].
+#[derive(Clone, Copy, Debug)]
 pub struct Pollu;
 
 const K: [f64; 25] = [
@@ -371,6 +375,7 @@ impl System<20> for Pollu {
 /// φ(t) = (1 + sin(t)/2, cos 2t), so x(t) = φ(t) from x(0) = φ(0). The
 /// explicit time dependence enters through φ, so ∂f/∂t = −F'(φ)φ' + φ''
 /// matters for the order.
+#[derive(Clone, Copy, Debug)]
 pub struct Manufactured {
     /// Pretend to be autonomous (∂f/∂t = 0) to show the term matters.
     pub drop_dfdt: bool,
