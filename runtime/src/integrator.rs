@@ -4,7 +4,7 @@
 //! The algorithm itself (stages, `rodas.f`'s step-size control, dense
 //! output, stops, control callbacks, fixed-step mode) is in
 //! [`crate::rosenbrock`], written once over slices and shared with the
-//! run-time-dimension front end [`DynIntegrator`](crate::DynIntegrator).
+//! run-time-dimension front end `DynIntegrator`.
 //! `Integrator<N>` owns its work space as arrays (no heap, no allocator:
 //! what firmware needs) and lends them to the core; its systems and
 //! observers take `[f64; N]` arrays and are adapted to the core's slices

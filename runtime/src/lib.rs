@@ -2,7 +2,7 @@
 //!
 //! `#![no_std]` and, by default, without `alloc`, so the same model and
 //! integrator run in a desktop simulation and inside a controller's
-//! firmware. The optional feature `alloc` adds [`DynIntegrator`] (below),
+//! firmware. The optional feature `alloc` adds `DynIntegrator` (below),
 //! the only part that needs a heap.
 //!
 //! * [`System`] — the trait every generated model (and every hand-written test

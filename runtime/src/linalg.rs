@@ -6,9 +6,9 @@
 //! storage keeps the elimination's inner loop contiguous. No heap, no
 //! panics for any input (a zero or non-finite pivot is reported instead).
 //!
-//! Both integrator front ends share this code (see [`crate::rosenbrock`]):
+//! Both integrator front ends share this code (see `crate::rosenbrock`):
 //! `Integrator<N>` lends its `[[f64; N]; N]` flattened, and with the
-//! dimension a [`Fixed<N>`](crate::rosenbrock::Fixed) the trip counts are
+//! dimension a `Fixed<N>` the trip counts are
 //! compile-time constants, as they were when this worked on arrays.
 //!
 //! Why not nalgebra's `SMatrix::lu`: the generated Jacobians arrive as

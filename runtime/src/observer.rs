@@ -59,7 +59,7 @@ pub trait Observer<S, const N: usize> {
 /// The observer that observes nothing.
 impl<S, const N: usize> Observer<S, N> for () {}
 
-/// Callbacks of [`DynIntegrator::integrate`](crate::DynIntegrator), the
+/// Callbacks of `DynIntegrator::integrate`, the
 /// run-time-dimension front end: the same methods, defaults and semantics
 /// as [`Observer`], with states as slices of length
 /// [`DynSystem::dim`](crate::DynSystem::dim). Needs no allocator.

@@ -8,7 +8,7 @@
 //! * [`Integrator<N>`](crate::Integrator) for generated models, whose
 //!   dimension is a compile-time constant: it owns its work space as arrays
 //!   (no heap, firmware-friendly) and lends them to the core as slices.
-//! * [`DynIntegrator`](crate::DynIntegrator) (feature `alloc`) for models
+//! * `DynIntegrator` (feature `alloc`) for models
 //!   whose dimension is known only at run time (a `.gear` file interpreted
 //!   at run time): it owns `Vec`s sized to [`DynSystem::dim`] at the start
 //!   of each integration.
@@ -17,12 +17,12 @@
 //! operations in the same order (see `tests/dynamic.rs`), so a model gives
 //! the same trajectory whichever way it was built.
 //!
-//! Speed: the core is generic over a [`Dim`]. The const-generic front end
-//! passes [`Fixed<N>`], whose `n()` is the constant N, so after
+//! Speed: the core is generic over a `Dim`. The const-generic front end
+//! passes `Fixed<N>`, whose `n()` is the constant N, so after
 //! monomorphisation every loop has a compile-time trip count and every
 //! slice (re-sliced to `..n` once at the top of each function) a known
 //! length — the code the array version had, without bounds checks in the
-//! hot loops. The run-time front end passes [`Runtime`].
+//! hot loops. The run-time front end passes `Runtime`.
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{Error, Quantity};

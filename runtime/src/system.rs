@@ -36,7 +36,7 @@ pub trait System<const N: usize> {
 /// run time (a model interpreted from a `.gear` file, say).
 ///
 /// The slice counterpart of [`System`], integrated by
-/// [`DynIntegrator`](crate::DynIntegrator) (feature `alloc`). The trait
+/// `DynIntegrator` (feature `alloc`). The trait
 /// itself needs no allocator: the buffers are the integrator's. Both kinds
 /// of system go through the same Rosenbrock core, so a `DynSystem` and a
 /// `System<N>` with the same f give bit-for-bit the same trajectory.
