@@ -5,7 +5,9 @@
 //! builds against older revisions; run each revision's binary alternately
 //! and compare medians (the machine's load drifts).
 //!
-//! Run with `cargo bench -p orrery-runtime --bench integrator`.
+//! Run with `cargo bench -p orrery-runtime --bench integrator`. For
+//! noise-free instruction counts under load: `ORRERY_BENCH_RUNS=20
+//! ORRERY_BENCH_ONLY=VDPOL perf stat -e instructions:u <binary>`.
 
 #[path = "../tests/problems/mod.rs"]
 mod problems;
@@ -29,8 +31,17 @@ fn row<S: System<N>, const N: usize>(
         let mut integ = Integrator::new(opts).expect("options");
         let mut times = Vec::new();
         let start = Instant::now();
-        while times.len() < 7 || (times.len() < 301 && start.elapsed() < Duration::from_millis(700))
-        {
+        // ORRERY_BENCH_RUNS=k: exactly k runs (for instruction counts).
+        let fixed: Option<usize> = std::env::var("ORRERY_BENCH_RUNS")
+            .ok()
+            .and_then(|s| s.parse().ok());
+        while match fixed {
+            Some(k) => times.len() < k,
+            None => {
+                times.len() < 7
+                    || (times.len() < 301 && start.elapsed() < Duration::from_millis(700))
+            }
+        } {
             let mut sys = make();
             let mut x = y0;
             let t = Instant::now();
@@ -52,10 +63,19 @@ fn row<S: System<N>, const N: usize>(
 }
 
 fn main() {
+    let only = std::env::var("ORRERY_BENCH_ONLY").unwrap_or_default();
     println!("| problem | method | steps | median µs |");
     println!("|---|---|---:|---:|");
-    row("HIRES", || Hires, Hires::Y0, Hires::T_END, 1.0);
-    row("ROBER", || Rober, Rober::Y0, Rober::T_END, 1e-4);
-    row("VDPOL", || Vdpol, Vdpol::Y0, Vdpol::T_END, 1.0);
-    row("POLLU", || Pollu, Pollu::Y0, Pollu::T_END, 1.0);
+    if only.is_empty() || only == "HIRES" {
+        row("HIRES", || Hires, Hires::Y0, Hires::T_END, 1.0);
+    }
+    if only.is_empty() || only == "ROBER" {
+        row("ROBER", || Rober, Rober::Y0, Rober::T_END, 1e-4);
+    }
+    if only.is_empty() || only == "VDPOL" {
+        row("VDPOL", || Vdpol, Vdpol::Y0, Vdpol::T_END, 1.0);
+    }
+    if only.is_empty() || only == "POLLU" {
+        row("POLLU", || Pollu, Pollu::Y0, Pollu::T_END, 1.0);
+    }
 }

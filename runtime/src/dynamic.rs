@@ -18,7 +18,9 @@ use crate::error::Error;
 use crate::integrator::Stats;
 use crate::observer::DynObserver;
 use crate::options::{Controller, Method};
-use crate::rosenbrock::{Core, Runtime, Settings, Work, tolerance_ok, validate_tolerances};
+use crate::rosenbrock::{
+    Core, Runtime, Settings, Storage, Work, tolerance_ok, validate_tolerances,
+};
 use crate::system::DynSystem;
 use crate::tableau::MAX_STAGES;
 
@@ -228,17 +230,7 @@ pub struct DynIntegrator {
     /// The tolerances expanded to the dimension.
     rtol: Vec<f64>,
     atol: Vec<f64>,
-    jac: Vec<f64>,
-    lu: Vec<f64>,
-    piv: Vec<usize>,
-    f0: Vec<f64>,
-    ft: Vec<f64>,
-    u: Vec<f64>,
-    ynew: Vec<f64>,
-    tmp: Vec<f64>,
-    rhs: Vec<f64>,
-    y0: Vec<f64>,
-    dense: Vec<f64>,
+    work: DynWork,
 }
 
 impl DynIntegrator {
@@ -253,17 +245,7 @@ impl DynIntegrator {
             h_next: None,
             rtol: Vec::new(),
             atol: Vec::new(),
-            jac: Vec::new(),
-            lu: Vec::new(),
-            piv: Vec::new(),
-            f0: Vec::new(),
-            ft: Vec::new(),
-            u: Vec::new(),
-            ynew: Vec::new(),
-            tmp: Vec::new(),
-            rhs: Vec::new(),
-            y0: Vec::new(),
-            dense: Vec::new(),
+            work: DynWork::default(),
         })
     }
 
@@ -367,45 +349,71 @@ impl DynIntegrator {
             expected: 0,
             found: n,
         })?;
+        let w = &mut self.work;
         for (v, len) in [
-            (&mut self.jac, nn),
-            (&mut self.lu, nn),
-            (&mut self.f0, n),
-            (&mut self.ft, n),
-            (&mut self.u, MAX_STAGES * n),
-            (&mut self.ynew, n),
-            (&mut self.tmp, n),
-            (&mut self.rhs, n),
-            (&mut self.y0, n),
-            (&mut self.dense, 3 * n),
+            (&mut w.jac, nn),
+            (&mut w.lu, nn),
+            (&mut w.f0, n),
+            (&mut w.ft, n),
+            (&mut w.u, MAX_STAGES * n),
+            (&mut w.ynew, n),
+            (&mut w.tmp, n),
+            (&mut w.rhs, n),
+            (&mut w.y0, n),
+            (&mut w.dense, 3 * n),
         ] {
             v.resize(len, 0.0);
         }
-        self.piv.resize(n, 0);
+        w.piv.resize(n, 0);
         Ok(())
     }
 
     /// The shared core over this integrator's settings and vectors.
-    fn core(&mut self, n: usize) -> Core<'_, Runtime, [f64]> {
+    fn core(&mut self, n: usize) -> Core<'_, Runtime, DynWork> {
         Core {
             dim: Runtime(n),
             set: self.opts.settings(&self.rtol, &self.atol),
-            w: Work {
-                jac: &mut self.jac,
-                lu: &mut self.lu,
-                piv: &mut self.piv,
-                f0: &mut self.f0,
-                ft: &mut self.ft,
-                u: &mut self.u,
-                ynew: &mut self.ynew,
-                tmp: &mut self.tmp,
-                rhs: &mut self.rhs,
-                y0: &mut self.y0,
-                dense: &mut self.dense,
-            },
+            w: &mut self.work,
             stats: &mut self.stats,
             h_next: &mut self.h_next,
             f0_valid: false,
+        }
+    }
+}
+
+/// The work space of a `DynIntegrator`, sized to the dimension when an
+/// integration starts.
+#[derive(Clone, Debug, Default)]
+struct DynWork {
+    jac: Vec<f64>,
+    lu: Vec<f64>,
+    piv: Vec<usize>,
+    f0: Vec<f64>,
+    ft: Vec<f64>,
+    u: Vec<f64>,
+    ynew: Vec<f64>,
+    tmp: Vec<f64>,
+    rhs: Vec<f64>,
+    y0: Vec<f64>,
+    dense: Vec<f64>,
+}
+
+impl Storage for DynWork {
+    type Jac = [f64];
+    #[inline(always)]
+    fn parts(&mut self) -> Work<'_, [f64]> {
+        Work {
+            jac: &mut self.jac,
+            lu: &mut self.lu,
+            piv: &mut self.piv,
+            f0: &mut self.f0,
+            ft: &mut self.ft,
+            u: &mut self.u,
+            ynew: &mut self.ynew,
+            tmp: &mut self.tmp,
+            rhs: &mut self.rhs,
+            y0: &mut self.y0,
+            dense: &mut self.dense,
         }
     }
 }

@@ -13,7 +13,7 @@
 use crate::error::Error;
 use crate::observer::{DynObserver, Observer};
 use crate::options::Options;
-use crate::rosenbrock::{Core, Fixed, Problem, Work};
+use crate::rosenbrock::{Core, Fixed, Problem, Storage, Work};
 use crate::system::System;
 use crate::tableau::MAX_STAGES;
 
@@ -61,6 +61,10 @@ impl Stats {
 /// [`Integrator::new`] and call [`integrate`](Self::integrate) (adaptive or
 /// fixed-step, to t_end, with stops, samples and control callbacks) or
 /// [`step_fixed`](Self::step_fixed) (one step, for firmware loops).
+///
+/// The algorithm is the shared core of [`crate::rosenbrock`]; for a system
+/// whose dimension is known only at run time use `DynIntegrator` (feature
+/// `alloc`), which gives bit-for-bit the same results.
 #[derive(Clone, Debug)]
 pub struct Integrator<const N: usize> {
     opts: Options<N>,
@@ -68,26 +72,7 @@ pub struct Integrator<const N: usize> {
     atol: [f64; N],
     stats: Stats,
     h_next: Option<f64>,
-    /// ∂f/∂x at the step start.
-    jac: [[f64; N]; N],
-    /// LU factors of 1/(hγ)·I − J.
-    lu: [[f64; N]; N],
-    piv: [usize; N],
-    /// f at the step start.
-    f0: [f64; N],
-    /// ∂f/∂t at the step start.
-    ft: [f64; N],
-    /// Stage vectors.
-    u: [[f64; N]; MAX_STAGES],
-    /// The new state of the last attempt.
-    ynew: [f64; N],
-    /// Scratch vectors.
-    tmp: [f64; N],
-    rhs: [f64; N],
-    /// Dense output of the last accepted step: its start state and the
-    /// interpolation vectors.
-    y0: [f64; N],
-    dense: [[f64; N]; 3],
+    work: ConstWork<N>,
 }
 
 impl<const N: usize> Integrator<N> {
@@ -101,17 +86,19 @@ impl<const N: usize> Integrator<N> {
             atol,
             stats: Stats::default(),
             h_next: None,
-            jac: [[0.0; N]; N],
-            lu: [[0.0; N]; N],
-            piv: [0; N],
-            f0: [0.0; N],
-            ft: [0.0; N],
-            u: [[0.0; N]; MAX_STAGES],
-            ynew: [0.0; N],
-            tmp: [0.0; N],
-            rhs: [0.0; N],
-            y0: [0.0; N],
-            dense: [[0.0; N]; 3],
+            work: ConstWork {
+                jac: [[0.0; N]; N],
+                lu: [[0.0; N]; N],
+                piv: [0; N],
+                f0: [0.0; N],
+                ft: [0.0; N],
+                u: [[0.0; N]; MAX_STAGES],
+                ynew: [0.0; N],
+                tmp: [0.0; N],
+                rhs: [0.0; N],
+                y0: [0.0; N],
+                dense: [[0.0; N]; 3],
+            },
         })
     }
 
@@ -194,23 +181,11 @@ impl<const N: usize> Integrator<N> {
     }
 
     /// The shared core over this integrator's settings and arrays.
-    fn core(&mut self) -> Core<'_, Fixed<N>, [[f64; N]; N]> {
+    fn core(&mut self) -> Core<'_, Fixed<N>, ConstWork<N>> {
         Core {
             dim: Fixed::<N>,
             set: self.opts.settings(&self.rtol, &self.atol),
-            w: Work {
-                jac: &mut self.jac,
-                lu: self.lu.as_flattened_mut(),
-                piv: &mut self.piv,
-                f0: &mut self.f0,
-                ft: &mut self.ft,
-                u: self.u.as_flattened_mut(),
-                ynew: &mut self.ynew,
-                tmp: &mut self.tmp,
-                rhs: &mut self.rhs,
-                y0: &mut self.y0,
-                dense: self.dense.as_flattened_mut(),
-            },
+            w: &mut self.work,
             stats: &mut self.stats,
             h_next: &mut self.h_next,
             f0_valid: false,
@@ -294,5 +269,51 @@ impl<S: System<N>, O: Observer<S, N>, const N: usize> DynObserver<ConstSys<&mut 
     #[inline(always)]
     fn on_step(&mut self, t: f64, x: &[f64]) {
         self.0.on_step(t, arr(x));
+    }
+}
+
+/// The work space of an `Integrator<N>`: arrays in one struct (see
+/// [`Storage`] for why the core borrows them afresh in each function).
+#[derive(Clone, Debug)]
+struct ConstWork<const N: usize> {
+    /// ∂f/∂x at the step start.
+    jac: [[f64; N]; N],
+    /// LU factors of 1/(hγ)·I − J.
+    lu: [[f64; N]; N],
+    piv: [usize; N],
+    /// f at the step start.
+    f0: [f64; N],
+    /// ∂f/∂t at the step start.
+    ft: [f64; N],
+    /// Stage vectors.
+    u: [[f64; N]; MAX_STAGES],
+    /// The new state of the last attempt.
+    ynew: [f64; N],
+    /// Scratch vectors.
+    tmp: [f64; N],
+    rhs: [f64; N],
+    /// Dense output of the last accepted step: its start state and the
+    /// interpolation vectors.
+    y0: [f64; N],
+    dense: [[f64; N]; 3],
+}
+
+impl<const N: usize> Storage for ConstWork<N> {
+    type Jac = [[f64; N]; N];
+    #[inline(always)]
+    fn parts(&mut self) -> Work<'_, [[f64; N]; N]> {
+        Work {
+            jac: &mut self.jac,
+            lu: self.lu.as_flattened_mut(),
+            piv: &mut self.piv,
+            f0: &mut self.f0,
+            ft: &mut self.ft,
+            u: self.u.as_flattened_mut(),
+            ynew: &mut self.ynew,
+            tmp: &mut self.tmp,
+            rhs: &mut self.rhs,
+            y0: &mut self.y0,
+            dense: self.dense.as_flattened_mut(),
+        }
     }
 }

@@ -65,6 +65,7 @@ pub(crate) fn lu_factor<D: Dim>(dim: D, a: &mut [f64], piv: &mut [usize]) -> Res
 
 /// Solves (P·A)·x = P·b in place with the factors from [`lu_factor`].
 #[allow(clippy::needless_range_loop)]
+#[inline(always)]
 pub(crate) fn lu_solve<D: Dim>(dim: D, lu: &[f64], piv: &[usize], b: &mut [f64]) {
     let n = dim.n();
     let lu = &lu[..n * n];

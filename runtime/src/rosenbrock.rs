@@ -243,12 +243,26 @@ pub(crate) struct Work<'a, J: ?Sized> {
     pub dense: &'a mut [f64],
 }
 
+/// Where a front end keeps its work space. The core asks for the slices
+/// afresh at the top of each function (`parts` is inlined): for
+/// `Integrator<N>` they are then fields of one struct at constant offsets,
+/// which the optimiser can see do not overlap — it vectorises the stage
+/// loops as it did when the code worked on arrays. (A struct of slices
+/// handed over once hides that: measured, 15–20 % more instructions on
+/// HIRES and VDPOL.)
+pub(crate) trait Storage {
+    /// The Jacobian buffer.
+    type Jac: ?Sized + Flat;
+    /// The work space as slices.
+    fn parts(&mut self) -> Work<'_, Self::Jac>;
+}
+
 /// One call of the core: settings, counters and work space of a front
 /// end, for one `integrate` or `step_fixed`.
-pub(crate) struct Core<'a, D: Dim, J: ?Sized> {
+pub(crate) struct Core<'a, D: Dim, W: Storage> {
     pub dim: D,
     pub set: Settings<'a>,
-    pub w: Work<'a, J>,
+    pub w: &'a mut W,
     pub stats: &'a mut Stats,
     pub h_next: &'a mut Option<f64>,
     /// Whether `f0` already holds f at the start of the next step.
@@ -319,9 +333,9 @@ impl Cursor {
     }
 }
 
-impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
+impl<D: Dim, W: Storage> Core<'_, D, W> {
     /// Integrates from (t0, x) to t_end (see `Integrator::integrate`).
-    pub(crate) fn integrate<S: Problem<Jac = J>, O: DynObserver<S>>(
+    pub(crate) fn integrate<S: Problem<Jac = W::Jac>, O: DynObserver<S>>(
         &mut self,
         sys: &mut S,
         t0: f64,
@@ -337,7 +351,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
     }
 
     /// One step without error control (see `Integrator::step_fixed`).
-    pub(crate) fn step_fixed<S: Problem<Jac = J>>(
+    pub(crate) fn step_fixed<S: Problem<Jac = W::Jac>>(
         &mut self,
         sys: &S,
         t: f64,
@@ -364,7 +378,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
         Ok(())
     }
 
-    fn single_step<S: Problem<Jac = J>, const ST: usize>(
+    fn single_step<S: Problem<Jac = W::Jac>, const ST: usize>(
         &mut self,
         tab: &Tableau<ST>,
         sys: &S,
@@ -395,11 +409,11 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
         self.stats.steps += 1;
         self.stats.accepted += 1;
         let n = self.dim.n();
-        x.copy_from_slice(&self.w.ynew[..n]);
+        x.copy_from_slice(&self.w.parts().ynew[..n]);
         Ok(err)
     }
 
-    fn run<S: Problem<Jac = J>, O: DynObserver<S>, const ST: usize>(
+    fn run<S: Problem<Jac = W::Jac>, O: DynObserver<S>, const ST: usize>(
         &mut self,
         tab: &Tableau<ST>,
         sys: &mut S,
@@ -524,7 +538,13 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
 
     /// The initial step size: `Options::h0`, or an estimate from f(t0, x0)
     /// (which the first step then reuses).
-    fn initial_step<S: Problem<Jac = J>>(&mut self, sys: &S, t0: f64, x: &[f64], hmax: f64) -> f64 {
+    fn initial_step<S: Problem<Jac = W::Jac>>(
+        &mut self,
+        sys: &S,
+        t0: f64,
+        x: &[f64],
+        hmax: f64,
+    ) -> f64 {
         if let Some(h0) = self.set.h0 {
             return h0;
         }
@@ -532,7 +552,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
             return 0.0;
         }
         let n = self.dim.n();
-        let (x, f0) = (&x[..n], &mut self.w.f0[..n]);
+        let (x, f0) = (&x[..n], &mut self.w.parts().f0[..n]);
         let (rtol, atol) = (&self.set.rtol[..n], &self.set.atol[..n]);
         sys.rhs(t0, x, f0);
         self.stats.f_evals += 1;
@@ -568,14 +588,15 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
     #[inline]
     fn accept_state(&mut self, x: &mut [f64]) {
         let n = self.dim.n();
-        self.w.y0[..n].copy_from_slice(x);
-        x.copy_from_slice(&self.w.ynew[..n]);
+        let w = self.w.parts();
+        w.y0[..n].copy_from_slice(x);
+        x.copy_from_slice(&w.ynew[..n]);
     }
 
     /// One segment [t, tb] of the adaptive mode: the control flow of
     /// `ROSCOR` in `rodas.f` (labels 1 and 2).
     #[allow(clippy::too_many_arguments)]
-    fn segment_adaptive<S: Problem<Jac = J>, O: DynObserver<S>, const ST: usize>(
+    fn segment_adaptive<S: Problem<Jac = W::Jac>, O: DynObserver<S>, const ST: usize>(
         &mut self,
         tab: &Tableau<ST>,
         sys: &S,
@@ -730,7 +751,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
 
     /// One segment [t, tb] of the fixed-step mode.
     #[allow(clippy::too_many_arguments)]
-    fn segment_fixed<S: Problem<Jac = J>, O: DynObserver<S>, const ST: usize>(
+    fn segment_fixed<S: Problem<Jac = W::Jac>, O: DynObserver<S>, const ST: usize>(
         &mut self,
         tab: &Tableau<ST>,
         sys: &S,
@@ -783,10 +804,16 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
     }
 
     /// f, J and ∂f/∂t at the start of a step (f reused when still valid).
-    fn eval_start<S: Problem<Jac = J>>(&mut self, sys: &S, t: f64, x: &[f64]) -> Result<(), Error> {
+    #[inline]
+    fn eval_start<S: Problem<Jac = W::Jac>>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &[f64],
+    ) -> Result<(), Error> {
         let n = self.dim.n();
         let x = &x[..n];
-        let w = &mut self.w;
+        let w = &mut self.w.parts();
         if !self.f0_valid {
             sys.rhs(t, x, &mut w.f0[..n]);
             self.stats.f_evals += 1;
@@ -824,7 +851,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
     /// One attempt of a step of size h from (t, y) with the Jacobian, f and
     /// ∂f/∂t of `eval_start`: decomposition, stages, new state in `ynew`;
     /// returns the error norm.
-    fn attempt<S: Problem<Jac = J>, const ST: usize>(
+    fn attempt<S: Problem<Jac = W::Jac>, const ST: usize>(
         &mut self,
         tab: &Tableau<ST>,
         sys: &S,
@@ -833,7 +860,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
         h: f64,
     ) -> Result<f64, Fail> {
         let n = self.dim.n();
-        let w = &mut self.w;
+        let w = &mut self.w.parts();
         let y = &y[..n];
         let jac = &w.jac.flat()[..n * n];
         let lu = &mut w.lu[..n * n];
@@ -922,7 +949,8 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
     /// Delivers the samples in (t_old, t_new] of the step just accepted
     /// (`y0` → `x`, step size h) from its dense output.
     #[allow(clippy::too_many_arguments)]
-    fn deliver<S: Problem<Jac = J>, O: DynObserver<S>, const ST: usize>(
+    #[inline]
+    fn deliver<S: Problem<Jac = W::Jac>, O: DynObserver<S>, const ST: usize>(
         &mut self,
         tab: &Tableau<ST>,
         sys: &S,
@@ -948,7 +976,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
                 let n = self.dim.n();
                 let th = (ts - t_old) / h;
                 let th1 = 1.0 - th;
-                let w = &mut self.w;
+                let w = &mut self.w.parts();
                 let (x, y0, tmp) = (&x[..n], &w.y0[..n], &mut w.tmp[..n]);
                 let (k0, rest) = w.dense[..3 * n].split_at(n);
                 let (k1, k2) = rest.split_at(n);
@@ -963,7 +991,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
     }
 
     /// The interpolation vectors of the step just accepted.
-    fn build_dense<S: Problem<Jac = J>, const ST: usize>(
+    fn build_dense<S: Problem<Jac = W::Jac>, const ST: usize>(
         &mut self,
         tab: &Tableau<ST>,
         sys: &S,
@@ -972,7 +1000,7 @@ impl<D: Dim, J: ?Sized + Flat> Core<'_, D, J> {
         x: &[f64],
     ) -> Result<(), Error> {
         let n = self.dim.n();
-        let w = &mut self.w;
+        let w = &mut self.w.parts();
         let dense = &mut w.dense[..3 * n];
         match tab.dense {
             Dense::Stages(coef) => {
