@@ -27,8 +27,9 @@
 //!   Both integrators are thin front ends of one Rosenbrock core written
 //!   over slices ([`rosenbrock`]), so the step-size control, dense output,
 //!   stops and error handling exist once and cannot drift apart; the
-//!   const-generic front end keeps compile-time loop bounds (the core is
-//!   generic over the dimension's kind), so it is as fast as before.
+//!   const-generic front end keeps compile-time loop bounds and array
+//!   storage (the core is generic over both), so it costs about what the
+//!   array-only integrator did (`benches/integrator.rs`).
 //! * [`math`] — the float functions generated code may call (a `libm` shim:
 //!   `core` has no `sqrt`, `exp`, …) plus smooth table interpolation.
 //!

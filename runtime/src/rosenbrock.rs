@@ -8,21 +8,25 @@
 //! * [`Integrator<N>`](crate::Integrator) for generated models, whose
 //!   dimension is a compile-time constant: it owns its work space as arrays
 //!   (no heap, firmware-friendly) and lends them to the core as slices.
-//! * `DynIntegrator` (feature `alloc`) for models
-//!   whose dimension is known only at run time (a `.gear` file interpreted
-//!   at run time): it owns `Vec`s sized to [`DynSystem::dim`] at the start
-//!   of each integration.
+//! * `DynIntegrator` (feature `alloc`) for models whose dimension is known
+//!   only at run time (a `.gear` file interpreted at run time): it owns
+//!   `Vec`s sized to [`DynSystem::dim`] at the start of each integration.
 //!
 //! Sharing the core is what makes the two bit-for-bit identical: the same
 //! operations in the same order (see `tests/dynamic.rs`), so a model gives
 //! the same trajectory whichever way it was built.
 //!
-//! Speed: the core is generic over a `Dim`. The const-generic front end
-//! passes `Fixed<N>`, whose `n()` is the constant N, so after
-//! monomorphisation every loop has a compile-time trip count and every
-//! slice (re-sliced to `..n` once at the top of each function) a known
-//! length — the code the array version had, without bounds checks in the
-//! hot loops. The run-time front end passes `Runtime`.
+//! Speed: the core is generic over a `Dim` and a `Storage`. The
+//! const-generic front end passes `Fixed<N>`, whose `n()` is the constant
+//! N, so after monomorphisation every loop has a compile-time trip count
+//! and every slice (re-sliced to `..n` at the top of each function) a
+//! known length; and its `Storage` is one struct of arrays, borrowed afresh
+//! in each function, so the optimiser sees the buffers at constant,
+//! disjoint offsets and vectorises the stage loops as it did when this
+//! code worked on arrays. The run-time front end passes `Runtime` and
+//! `Vec`s. Measured (valgrind instruction counts of whole integrations,
+//! `benches/integrator.rs`): 0 to +6 % against the array code on the
+//! small test problems, −5 % on POLLU.
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{Error, Quantity};
