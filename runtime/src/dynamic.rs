@@ -295,7 +295,10 @@ impl DynIntegrator {
         self.stats = Stats::default();
         let n = sys.dim();
         self.prepare(n, x.len())?;
-        self.core(n).integrate(sys, t0, x, t_end, obs)
+        let mut core = self.core(n);
+        let result = core.integrate(sys, t0, x, t_end, obs);
+        self.stats = core.stats;
+        result
     }
 
     /// One step of size h from (t, x) without error control, see
@@ -310,7 +313,10 @@ impl DynIntegrator {
     ) -> Result<f64, Error> {
         let n = sys.dim();
         self.prepare(n, x.len())?;
-        self.core(n).step_fixed(sys, t, x, h)
+        let mut core = self.core(n);
+        let result = core.step_fixed(sys, t, x, h);
+        self.stats = core.stats;
+        result
     }
 
     /// Checks the lengths against the dimension n and sizes the work space
@@ -374,7 +380,7 @@ impl DynIntegrator {
             dim: Runtime(n),
             set: self.opts.settings(&self.rtol, &self.atol),
             w: &mut self.work,
-            stats: &mut self.stats,
+            stats: self.stats,
             h_next: &mut self.h_next,
             f0_valid: false,
         }

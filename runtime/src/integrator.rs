@@ -159,8 +159,10 @@ impl<const N: usize> Integrator<N> {
         obs: &mut O,
     ) -> Result<Stats, Error> {
         let mut sys = ConstSys::<_, N>(sys);
-        self.core()
-            .integrate(&mut sys, t0, x, t_end, &mut ConstObs(obs))
+        let mut core = self.core();
+        let result = core.integrate(&mut sys, t0, x, t_end, &mut ConstObs(obs));
+        self.stats = core.stats;
+        result
     }
 
     /// One step of size h from (t, x) without error control; on success `x`
@@ -177,7 +179,10 @@ impl<const N: usize> Integrator<N> {
         x: &mut [f64; N],
         h: f64,
     ) -> Result<f64, Error> {
-        self.core().step_fixed(&ConstSys::<_, N>(sys), t, x, h)
+        let mut core = self.core();
+        let result = core.step_fixed(&ConstSys::<_, N>(sys), t, x, h);
+        self.stats = core.stats;
+        result
     }
 
     /// The shared core over this integrator's settings and arrays.
@@ -186,7 +191,7 @@ impl<const N: usize> Integrator<N> {
             dim: Fixed::<N>,
             set: self.opts.settings(&self.rtol, &self.atol),
             w: &mut self.work,
-            stats: &mut self.stats,
+            stats: self.stats,
             h_next: &mut self.h_next,
             f0_valid: false,
         }

@@ -71,7 +71,8 @@ pub(crate) fn lu_solve<D: Dim>(dim: D, lu: &[f64], piv: &[usize], b: &mut [f64])
     let lu = &lu[..n * n];
     let piv = &piv[..n];
     let b = &mut b[..n];
-    for k in 0..n {
+    // piv[n − 1] = n − 1 always (the last column has one candidate row).
+    for k in 0..n.saturating_sub(1) {
         let p = piv[k];
         if p != k {
             b.swap(k, p);

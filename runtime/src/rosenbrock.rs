@@ -25,8 +25,8 @@
 //! disjoint offsets and vectorises the stage loops as it did when this
 //! code worked on arrays. The run-time front end passes `Runtime` and
 //! `Vec`s. Measured (valgrind instruction counts of whole integrations,
-//! `benches/integrator.rs`): 0 to +6 % against the array code on the
-//! small test problems, −5 % on POLLU.
+//! `benches/integrator.rs`, against the array-only code this replaced):
+//! HIRES −1 %, ROBER −1 %, VDPOL +3.5 %, POLLU −5 %.
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{Error, Quantity};
@@ -267,7 +267,11 @@ pub(crate) struct Core<'a, D: Dim, W: Storage> {
     pub dim: D,
     pub set: Settings<'a>,
     pub w: &'a mut W,
-    pub stats: &'a mut Stats,
+    /// The counters, by value: kept in the core (not behind a reference
+    /// into the front end) the optimiser knows that counting does not
+    /// write into the work space, and keeps e.g. the pivots in registers
+    /// across the stages. The front end copies them back after the call.
+    pub stats: Stats,
     pub h_next: &'a mut Option<f64>,
     /// Whether `f0` already holds f at the start of the next step.
     pub f0_valid: bool,
@@ -426,7 +430,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         t_end: f64,
         obs: &mut O,
     ) -> Result<Stats, Error> {
-        *self.stats = Stats::default();
+        self.stats = Stats::default();
         self.f0_valid = false;
         self.check_len(x)?;
         if !is_finite(t0) {
@@ -537,7 +541,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         if self.set.fixed_step.is_none() {
             *self.h_next = Some(h);
         }
-        Ok(*self.stats)
+        Ok(self.stats)
     }
 
     /// The initial step size: `Options::h0`, or an estimate from f(t0, x0)
