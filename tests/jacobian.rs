@@ -162,7 +162,7 @@ fn jacobian_writes_only_its_sparsity_pattern() {
 #[test]
 fn generated_code_equals_the_interpreter() {
     let compiled = orrery::compiler::compile_str(orrery::models::NINE_SPEED_SOURCE).unwrap();
-    let interp = compiled.interpreter();
+    let interp = compiled.model();
     let kinds: Vec<StateKind> = compiled.equations.states.iter().map(|s| s.kind).collect();
     let mut rng = Rng::new(42);
     for _ in 0..200 {
@@ -171,7 +171,8 @@ fn generated_code_equals_the_interpreter() {
         let model = NineSpeed::new(u);
         let mut dx = [0.0; N];
         model.rhs(0.0, &x, &mut dx);
-        let reference = interp.rhs(0.0, &x, &u, &[0.0; M]);
+        let mut reference = [0.0; N];
+        orrery::runtime::Model::rhs(&interp, 0.0, &x, &u, &[0.0; M], &mut reference);
         for i in 0..N {
             let scale = reference[i].abs().max(1e-300);
             assert!(
@@ -184,15 +185,16 @@ fn generated_code_equals_the_interpreter() {
         }
         let mut jac = [[0.0; N]; N];
         model.jacobian(0.0, &x, &mut jac);
-        let jref = interp.jacobian(0.0, &x, &u, &[0.0; M]);
+        let mut jref = vec![0.0; N * N];
+        orrery::runtime::Model::jacobian(&interp, 0.0, &x, &u, &[0.0; M], &mut jref);
         for i in 0..N {
             for j in 0..N {
-                let scale = jref[i][j].abs();
+                let scale = jref[i * N + j].abs();
                 assert!(
-                    (jac[i][j] - jref[i][j]).abs() <= 1e-12 * scale.max(1e-9),
+                    (jac[i][j] - jref[i * N + j]).abs() <= 1e-12 * scale.max(1e-9),
                     "J[{i}][{j}]: generated {:e}, interpreter {:e}",
                     jac[i][j],
-                    jref[i][j]
+                    jref[i * N + j]
                 );
             }
         }
@@ -207,7 +209,8 @@ fn generated_code_equals_the_interpreter() {
         let ramp = NineSpeed::new(Ramp(u, du.clone()));
         let mut ft = [0.0; N];
         ramp.dfdt(0.0, &x, &mut ft);
-        let ftref = interp.dfdt(0.0, &x, &u, &du);
+        let mut ftref = [0.0; N];
+        orrery::runtime::Model::dfdt(&interp, 0.0, &x, &u, &du, &mut ftref);
         for i in 0..N {
             assert!(
                 (ft[i] - ftref[i]).abs() <= 1e-12 * ftref[i].abs().max(1e-9),

@@ -1,13 +1,19 @@
 //! Rust code generation: the equations become a monomorphic, `no_std`,
-//! allocation-free model implementing `orrery_runtime::System`.
+//! allocation-free model implementing `orrery_runtime::System` (fixed-size
+//! arrays, inputs from its `InputSignals`) and `orrery_runtime::Model`
+//! (slices, explicit inputs, the model description).
 //!
 //! The generated module holds the state layout (named indices), a `Params`
 //! struct with the declaration's defaults (topology is compile-time, numbers
 //! are not), the Jacobian's sparsity pattern as a `const`, the equation
-//! listing, the named outputs, and the model struct generic over its input
-//! signals.
+//! listing, the named outputs, the `DESCRIPTION` static, and the model
+//! struct generic over its input signals. Each function (rhs, Jacobian,
+//! ∂f/∂t, outputs) has one body, a private `fn` over
+//! `(params, t, x, u, du)`, that both trait implementations call.
 
-use crate::equations::{Equations, Expanded};
+use crate::Compiled;
+use crate::describe::OwnedDescription;
+use crate::equations::Equations;
 use crate::symbolic::{Assignment, ExprGraph, Naming, Symbol, TableId, emit_block, emit_locals};
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
@@ -133,13 +139,10 @@ fn doc_attrs(lines: &[String]) -> TokenStream {
 }
 
 /// Generates the model module.
-pub fn generate(
-    eq: &Equations,
-    ex: &Expanded,
-    docs: &[String],
-    listing: &str,
-    opts: &CodegenOptions,
-) -> TokenStream {
+pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
+    let (eq, ex, docs) = (&c.equations, &c.expanded, &c.docs);
+    let listing = c.listing();
+    let listing = listing.as_str();
     let rt = &opts.runtime;
     let vis = &opts.vis;
     let naming = ModelNaming { eq, runtime: rt };
@@ -182,6 +185,18 @@ pub fn generate(
         quote!(#name: #v,)
     });
 
+    let param_get = eq.params.iter().enumerate().map(|(i, p)| {
+        let name = ident(&p.name);
+        let i = proc_macro2::Literal::u32_unsuffixed(i as u32);
+        quote!(#i => self.#name,)
+    });
+    let param_set = eq.params.iter().enumerate().map(|(i, p)| {
+        let name = ident(&p.name);
+        let i = proc_macro2::Literal::u32_unsuffixed(i as u32);
+        quote!(#i => self.#name = value,)
+    });
+    let description = description_tokens(&c.description());
+
     // Tables.
     let mut tables = TokenStream::new();
     for id in 0..g.tables().len() {
@@ -220,13 +235,9 @@ pub fn generate(
         .iter()
         .map(|s| format_ident!("d_{}", s.name))
         .collect();
-    let prologue = quote! {
-        let params = &self.params;
-        let mut u = [0.0; #m];
-        let mut du = [0.0; #m];
-        self.inputs.eval(t, &mut u, &mut du);
-        let [#(#input_idents),*] = u;
-        let [#(#rate_idents),*] = du;
+    let bindings = quote! {
+        let [#(#input_idents),*] = *u;
+        let [#(#rate_idents),*] = *du;
         let [#(#state_idents),*] = *x;
     };
 
@@ -259,9 +270,10 @@ pub fn generate(
         .jacobian
         .iter()
         .map(|&(i, j, e)| {
-            let (i, j) = (lit(i), lit(j));
+            // Row-major flat index i·N + j.
+            let k = lit(i * eq.states.len() + j);
             Assignment {
-                target: quote!(jac[#i][#j]),
+                target: quote!(jac[#k]),
                 value: e,
             }
         })
@@ -295,7 +307,7 @@ pub fn generate(
         #model_docs
         #[allow(non_snake_case, non_upper_case_globals, unused_variables, clippy::all)]
         #vis mod #module {
-            use #rt::{InputSignals, System};
+            use #rt::{InputSignals, System, model};
 
             /// Number of states.
             pub const N: usize = #n;
@@ -343,6 +355,32 @@ pub fn generate(
                 }
             }
 
+            impl Params {
+                /// The value of parameter `p` (its [`DESCRIPTION`] index);
+                /// NaN for an id out of range, so a wrong id poisons the
+                /// results instead of reading another parameter.
+                pub fn get(&self, p: model::ParamId) -> f64 {
+                    match p.0 {
+                        #(#param_get)*
+                        _ => f64::NAN,
+                    }
+                }
+
+                /// Sets parameter `p` (its [`DESCRIPTION`] index); an id out
+                /// of range changes nothing.
+                pub fn set(&mut self, p: model::ParamId, value: f64) {
+                    match p.0 {
+                        #(#param_set)*
+                        _ => {}
+                    }
+                }
+            }
+
+            /// The model's layout: every state, input, output and parameter
+            /// with its kind, and each member, gear set, shift element,
+            /// load and audit quadrature by typed handle.
+            pub static DESCRIPTION: model::Description<'static, &'static str> = #description;
+
             /// Every element torque, power, slip, friction coefficient and
             /// clamp force, computed in situ.
             #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -376,33 +414,126 @@ pub fn generate(
             impl<U: InputSignals<M>> #model<U> {
                 /// Every named output at (t, x).
                 pub fn outputs(&self, t: f64, x: &[f64; N]) -> Outputs {
-                    #prologue
-                    #out_body
-                    Outputs { #(#output_inits),* }
+                    let (u, du) = self.signals(t);
+                    outputs_at(&self.params, t, x, &u, &du)
+                }
+
+                /// u(t) and du/dt from the input signals.
+                fn signals(&self, t: f64) -> ([f64; M], [f64; M]) {
+                    let mut u = [0.0; M];
+                    let mut du = [0.0; M];
+                    self.inputs.eval(t, &mut u, &mut du);
+                    (u, du)
                 }
             }
 
             impl<U: InputSignals<M>> System<N> for #model<U> {
                 fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
-                    #prologue
-                    #rhs_body
+                    let (u, du) = self.signals(t);
+                    rhs_at(&self.params, t, x, &u, &du, dx);
                 }
 
                 fn jacobian(&self, t: f64, x: &[f64; N], jac: &mut [[f64; N]; N]) {
-                    #prologue
-                    *jac = [[0.0; N]; N];
-                    #jac_body
+                    let (u, du) = self.signals(t);
+                    jacobian_at(&self.params, t, x, &u, &du, array_mut(jac.as_flattened_mut()));
                 }
 
                 fn dfdt(&self, t: f64, x: &[f64; N], ft: &mut [f64; N]) {
-                    #prologue
-                    *ft = [0.0; N];
-                    #ft_body
+                    let (u, du) = self.signals(t);
+                    dfdt_at(&self.params, t, x, &u, &du, ft);
                 }
 
                 fn next_breakpoint(&self, t: f64) -> Option<f64> {
                     self.inputs.next_breakpoint(t)
                 }
+            }
+
+            /// The model through the description trait: slices of the
+            /// model's dimensions (a slice of another length panics, a
+            /// programming error) and explicit inputs; the input signals
+            /// `U` are not used.
+            impl<U> #rt::Model for #model<U> {
+                type Text = &'static str;
+
+                fn description(&self) -> model::Description<'_, &'static str> {
+                    DESCRIPTION
+                }
+
+                fn param(&self, p: model::ParamId) -> f64 {
+                    self.params.get(p)
+                }
+
+                fn set_param(&mut self, p: model::ParamId, value: f64) {
+                    self.params.set(p, value);
+                }
+
+                fn rhs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], dx: &mut [f64]) {
+                    rhs_at(&self.params, t, array(x), array(u), array(du), array_mut(dx));
+                }
+
+                fn jacobian(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], jac: &mut [f64]) {
+                    jacobian_at(&self.params, t, array(x), array(u), array(du), array_mut(jac));
+                }
+
+                fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]) {
+                    dfdt_at(&self.params, t, array(x), array(u), array(du), array_mut(ft));
+                }
+
+                fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) {
+                    *array_mut(out) = outputs_at(&self.params, t, array(x), array(u), array(du)).to_array();
+                }
+            }
+
+            /// A slice as an array of the length the model needs.
+            ///
+            /// # Panics
+            ///
+            /// If the length differs (a programming error of the caller).
+            fn array<const K: usize>(s: &[f64]) -> &[f64; K] {
+                match s.try_into() {
+                    Ok(a) => a,
+                    Err(_) => panic!("a slice of length {} where the model needs {}", s.len(), K),
+                }
+            }
+
+            /// A mutable slice as an array of the length the model needs.
+            ///
+            /// # Panics
+            ///
+            /// If the length differs (a programming error of the caller).
+            fn array_mut<const K: usize>(s: &mut [f64]) -> &mut [f64; K] {
+                let len = s.len();
+                match s.try_into() {
+                    Ok(a) => a,
+                    Err(_) => panic!("a slice of length {} where the model needs {}", len, K),
+                }
+            }
+
+            /// ẋ = f(t, x, u): the right-hand side of both trait implementations.
+            fn rhs_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], dx: &mut [f64; N]) {
+                #bindings
+                #rhs_body
+            }
+
+            /// ∂f/∂x, row-major N·N: every entry is written.
+            fn jacobian_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], jac: &mut [f64; N * N]) {
+                #bindings
+                *jac = [0.0; N * N];
+                #jac_body
+            }
+
+            /// ∂f/∂t = Σ_k ∂f/∂u_k · du_k/dt.
+            fn dfdt_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], ft: &mut [f64; N]) {
+                #bindings
+                *ft = [0.0; N];
+                #ft_body
+            }
+
+            /// Every named output at (t, x, u).
+            fn outputs_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M]) -> Outputs {
+                #bindings
+                #out_body
+                Outputs { #(#output_inits),* }
             }
         }
     }
@@ -431,3 +562,250 @@ pub fn format_file(tokens: &TokenStream, source: &str) -> Result<String, syn::Er
         prettyplease::unparse(&file)
     ))
 }
+
+/// The `Description` value of [`OwnedDescription`] as a constant expression
+/// (paths through the module's `use …::model`).
+fn description_tokens(d: &OwnedDescription) -> TokenStream {
+    use orrery_runtime::model::{InputKind, MemberRole, OutputKind, StateKind};
+    fn s(text: &str) -> TokenStream {
+        quote!(#text)
+    }
+    fn u(i: u32) -> TokenStream {
+        let l = proc_macro2::Literal::u32_unsuffixed(i);
+        quote!(#l)
+    }
+    let state_id = |x: model_id::StateId| {
+        let i = u(x.0);
+        quote!(model::StateId(#i))
+    };
+    let input_id = |x: model_id::InputId| {
+        let i = u(x.0);
+        quote!(model::InputId(#i))
+    };
+    let output_id = |x: model_id::OutputId| {
+        let i = u(x.0);
+        quote!(model::OutputId(#i))
+    };
+    let param_id = |x: model_id::ParamId| {
+        let i = u(x.0);
+        quote!(model::ParamId(#i))
+    };
+    let member_id = |x: model_id::MemberId| {
+        let i = u(x.0);
+        quote!(model::MemberId(#i))
+    };
+    let curve = |c: &[(f64, f64)]| {
+        let pts = c.iter().map(|&(x, y)| {
+            let (x, y) = (float(x), float(y));
+            quote!((#x, #y))
+        });
+        quote!(&[#(#pts),*])
+    };
+    let name = s(&d.name);
+    let source = s(&d.source);
+    let states = d.states.iter().map(|v| {
+        let (n, unit, doc) = (s(&v.name), s(v.unit), s(&v.doc));
+        let kind = format_ident!(
+            "{}",
+            match v.kind {
+                StateKind::MemberSpeed => "MemberSpeed",
+                StateKind::GearSetTwist => "GearSetTwist",
+                StateKind::FrictionState => "FrictionState",
+                StateKind::Pressure => "Pressure",
+                StateKind::ShaftTwist => "ShaftTwist",
+                StateKind::WheelSpeed => "WheelSpeed",
+                StateKind::VehicleSpeed => "VehicleSpeed",
+                StateKind::Energy => "Energy",
+            }
+        );
+        quote!(model::Variable { name: #n, unit: #unit, kind: model::StateKind::#kind, doc: #doc })
+    });
+    let inputs = d.inputs.iter().map(|v| {
+        let (n, unit, doc) = (s(&v.name), s(v.unit), s(&v.doc));
+        let kind = match v.kind {
+            InputKind::Throttle => quote!(model::InputKind::Throttle),
+            InputKind::PressureCommand(e) => {
+                let e = u(e.0);
+                quote!(model::InputKind::PressureCommand(model::ElementId(#e)))
+            }
+        };
+        quote!(model::Variable { name: #n, unit: #unit, kind: #kind, doc: #doc })
+    });
+    let outputs = d.outputs.iter().map(|v| {
+        let (n, unit, doc) = (s(&v.name), s(v.unit), s(&v.doc));
+        let kind = format_ident!(
+            "{}",
+            match v.kind {
+                OutputKind::Torque => "Torque",
+                OutputKind::Power => "Power",
+                OutputKind::Speed => "Speed",
+                OutputKind::FrictionCoefficient => "FrictionCoefficient",
+                OutputKind::Force => "Force",
+                OutputKind::Other => "Other",
+            }
+        );
+        quote!(model::Variable { name: #n, unit: #unit, kind: model::OutputKind::#kind, doc: #doc })
+    });
+    let params = d.params.iter().map(|p| {
+        let (n, unit, doc) = (s(&p.name), s(p.unit), s(&p.doc));
+        let default = float(p.default);
+        quote!(model::Parameter { name: #n, unit: #unit, default: #default, doc: #doc })
+    });
+    let members = d.members.iter().map(|m| {
+        let n = s(&m.name);
+        let role = format_ident!(
+            "{}",
+            match m.role {
+                MemberRole::Input => "Input",
+                MemberRole::Output => "Output",
+                MemberRole::Inner => "Inner",
+            }
+        );
+        let (speed, inertia) = (state_id(m.speed), param_id(m.inertia));
+        quote!(model::Member { name: #n, role: model::MemberRole::#role, speed: #speed, inertia: #inertia })
+    });
+    let gear_sets = d.gear_sets.iter().map(|g| {
+        let n = s(&g.name);
+        let kind = match g.kind {
+            model_id::GearSetKind::Simple => quote!(model::GearSetKind::Simple),
+            model_id::GearSetKind::DoublePinion => quote!(model::GearSetKind::DoublePinion),
+        };
+        let ports = g.ports.map(member_id);
+        let cp = proc_macro2::Literal::u8_unsuffixed(g.compliant_port);
+        let twist = state_id(g.twist);
+        let (k, c, dd) = (
+            param_id(g.ratio),
+            param_id(g.stiffness),
+            param_id(g.damping),
+        );
+        let dw = output_id(g.discrepancy);
+        let torques = g.torques.map(output_id);
+        let powers = g.powers.map(output_id);
+        quote!(model::GearSet {
+            name: #n, kind: #kind, ports: [#(#ports),*], compliant_port: #cp, twist: #twist,
+            ratio: #k, stiffness: #c, damping: #dd, discrepancy: #dw,
+            torques: [#(#torques),*], powers: [#(#powers),*],
+        })
+    });
+    let shift_elements = d.shift_elements.iter().map(|e| {
+        let n = s(&e.name);
+        let from = match e.from {
+            Some(m) => {
+                let m = member_id(m);
+                quote!(Some(#m))
+            }
+            None => quote!(None),
+        };
+        let to = member_id(e.to);
+        let command = input_id(e.command);
+        let (pressure, bristle) = (state_id(e.pressure), state_id(e.bristle));
+        let (slip, clamp, mu, torque, power) = (
+            output_id(e.slip),
+            output_id(e.clamp_force),
+            output_id(e.friction_coefficient),
+            output_id(e.torque),
+            output_id(e.power),
+        );
+        let (piston, spring, radius, faces, sigma0) = (
+            param_id(e.piston),
+            param_id(e.spring),
+            param_id(e.radius),
+            param_id(e.faces),
+            param_id(e.sigma0),
+        );
+        let fc = curve(e.friction_curve);
+        quote!(model::ShiftElement {
+            name: #n, from: #from, to: #to, command: #command, pressure: #pressure,
+            bristle: #bristle, slip: #slip, clamp_force: #clamp, friction_coefficient: #mu,
+            torque: #torque, power: #power, piston: #piston, spring: #spring, radius: #radius,
+            faces: #faces, sigma0: #sigma0, friction_curve: #fc,
+        })
+    });
+    let gears = d.gears.iter().map(|g| {
+        let n = s(&g.name);
+        let bits = proc_macro2::Literal::u64_unsuffixed(g.elements.0);
+        quote!(model::Gear { name: #n, elements: model::ElementSet(#bits) })
+    });
+    let input_member = member_id(d.input_member);
+    let output_members = d.output_members.iter().map(|&m| member_id(m));
+    let engine = match &d.engine {
+        Some((m, th, tq, c)) => {
+            let (m, th, tq, c) = (member_id(*m), input_id(*th), output_id(*tq), curve(c));
+            quote!(Some(model::Engine { member: #m, throttle: #th, torque: #tq, curve: #c }))
+        }
+        None => quote!(None),
+    };
+    let rig_loads = d.rig_loads.iter().map(|l| {
+        let n = s(&l.name);
+        let (m, v, t) = (
+            member_id(l.member),
+            param_id(l.viscous),
+            output_id(l.torque),
+        );
+        quote!(model::RigLoad { name: #n, member: #m, viscous: #v, torque: #t })
+    });
+    let vehicle = match &d.vehicle {
+        Some(v) => {
+            let n = s(&v.name);
+            let (vel, mass) = (state_id(v.velocity), param_id(v.mass));
+            let shafts = v.shafts.iter().map(|sh| {
+                let n = s(&sh.name);
+                let from = member_id(sh.from);
+                let wheel = u(sh.wheel);
+                let twist = state_id(sh.twist);
+                let (c, r, t) = (
+                    param_id(sh.stiffness),
+                    param_id(sh.ratio),
+                    output_id(sh.torque),
+                );
+                quote!(model::Shaft {
+                    name: #n, from: #from, wheel: #wheel, twist: #twist,
+                    stiffness: #c, ratio: #r, torque: #t,
+                })
+            });
+            let wheels = v.wheels.iter().map(|w| {
+                let n = s(&w.name);
+                let (sp, j, r) = (state_id(w.speed), param_id(w.inertia), param_id(w.radius));
+                quote!(model::Wheel { name: #n, speed: #sp, inertia: #j, radius: #r })
+            });
+            quote!(Some(model::Vehicle {
+                name: #n, velocity: #vel, mass: #mass,
+                shafts: &[#(#shafts),*], wheels: &[#(#wheels),*],
+            }))
+        }
+        None => quote!(None),
+    };
+    let audit = d.audit.iter().map(|a| {
+        let ch = ident(&format!("{:?}", a.channel));
+        let st = state_id(a.state);
+        quote!(model::Audit { channel: model::AuditChannel::#ch, state: #st })
+    });
+    let pattern = d.jacobian_pattern.iter().map(|&(i, j)| {
+        let (i, j) = (u(i), u(j));
+        quote!((#i, #j))
+    });
+    quote! {
+        model::Description {
+            name: #name,
+            source: #source,
+            states: &[#(#states),*],
+            inputs: &[#(#inputs),*],
+            outputs: &[#(#outputs),*],
+            params: &[#(#params),*],
+            members: &[#(#members),*],
+            gear_sets: &[#(#gear_sets),*],
+            shift_elements: &[#(#shift_elements),*],
+            gears: &[#(#gears),*],
+            input_member: #input_member,
+            output_members: &[#(#output_members),*],
+            engine: #engine,
+            rig_loads: &[#(#rig_loads),*],
+            vehicle: #vehicle,
+            audit: &[#(#audit),*],
+            jacobian_pattern: &[#(#pattern),*],
+        }
+    }
+}
+
+/// The runtime's description types, as the compiler sees them.
+use orrery_runtime::model as model_id;

@@ -23,26 +23,9 @@
 use crate::symbolic::{Expr, ExprGraph, Symbol, Table};
 use crate::topology::{MemberId, Topology};
 
-/// What a state variable is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StateKind {
-    /// Angular speed of a member, rad/s.
-    MemberSpeed,
-    /// Twist ∫Δω dt of a gear set's compliant element, rad.
-    GearSetTwist,
-    /// LuGre bristle state z of a shift element, rad.
-    FrictionState,
-    /// Booster pressure of a shift element, Pa.
-    Pressure,
-    /// Twist of a compliant shaft, rad.
-    ShaftTwist,
-    /// Angular speed of a wheel, rad/s.
-    WheelSpeed,
-    /// Vehicle velocity, m/s.
-    VehicleSpeed,
-    /// An energy-audit quadrature ∫P dt, J (see [`derive_audited`]).
-    Energy,
-}
+/// What a state variable is: the runtime's own enum (one word per concept
+/// from the compiler to every consumer of a model description).
+pub use orrery_runtime::model::{AuditChannel, OutputKind, StateKind};
 
 /// A state variable x_i.
 #[derive(Clone, Debug)]
@@ -113,6 +96,8 @@ pub struct Local {
     pub doc: String,
     /// Listing section.
     pub section: Section,
+    /// What kind of quantity it is, as a model output.
+    pub kind: OutputKind,
 }
 
 /// One signed torque term of a member balance, for the listing of system (2).
@@ -156,6 +141,157 @@ pub struct Equations {
     pub balances: Vec<MemberBalance>,
     /// Index of the throttle input, if the model has an engine.
     pub throttle_input: Option<usize>,
+    /// Where each element's states, inputs, parameters and outputs are.
+    pub handles: Handles,
+}
+
+/// The output kind a local gets from its unit (torques, powers, speeds,
+/// forces); the builder overrides it where the unit alone does not say
+/// (a LuGre state rate is `rad/s` but no speed, a friction coefficient is
+/// dimensionless like a tire slip).
+fn default_output_kind(unit: &str) -> OutputKind {
+    match unit {
+        "N·m" => OutputKind::Torque,
+        "W" => OutputKind::Power,
+        "rad/s" => OutputKind::Speed,
+        "N" => OutputKind::Force,
+        _ => OutputKind::Other,
+    }
+}
+
+/// Where each element's quantities are: indices of states (`x`), inputs
+/// (`u`), parameters and locals, recorded while the equations are built (so
+/// the model description never looks anything up by name).
+#[derive(Clone, Debug, Default)]
+pub struct Handles {
+    /// Per member (topology order).
+    pub members: Vec<MemberHandles>,
+    /// Per gear set.
+    pub gear_sets: Vec<GearSetHandles>,
+    /// Per shift element.
+    pub shift_elements: Vec<ShiftHandles>,
+    /// The engine's throttle input and torque local.
+    pub engine: Option<EngineHandles>,
+    /// Per viscous load.
+    pub loads: Vec<LoadHandles>,
+    /// Per shaft.
+    pub shafts: Vec<ShaftHandles>,
+    /// Per wheel.
+    pub wheels: Vec<WheelHandles>,
+    /// The vehicle body.
+    pub vehicle: Option<VehicleHandles>,
+    /// The energy-audit quadratures (state indices), empty for a base model.
+    pub audit: Vec<(AuditChannel, usize)>,
+}
+
+/// A member's speed state and inertia parameter.
+#[derive(Clone, Copy, Debug)]
+pub struct MemberHandles {
+    /// State index of ω.
+    pub speed: usize,
+    /// Parameter index of J.
+    pub inertia: usize,
+}
+
+/// A gear set's state, parameters and outputs.
+#[derive(Clone, Copy, Debug)]
+pub struct GearSetHandles {
+    /// State index of the twist θ.
+    pub twist: usize,
+    /// Parameter indices of k, c and d.
+    pub ratio: usize,
+    /// Stiffness parameter.
+    pub stiffness: usize,
+    /// Damping parameter.
+    pub damping: usize,
+    /// Local of Δω.
+    pub discrepancy: usize,
+    /// Locals of the sun, carrier and ring torques.
+    pub torques: [usize; 3],
+    /// Locals of the sun, carrier and ring powers.
+    pub powers: [usize; 3],
+}
+
+/// A clutch's or brake's input, states, parameters and outputs.
+#[derive(Clone, Copy, Debug)]
+pub struct ShiftHandles {
+    /// Input index of the pressure command.
+    pub command: usize,
+    /// State index of the booster pressure.
+    pub pressure: usize,
+    /// State index of the bristle state z.
+    pub bristle: usize,
+    /// Local of the slip speed.
+    pub slip: usize,
+    /// Local of the clamp force.
+    pub clamp_force: usize,
+    /// Local of μ_f.
+    pub friction_coefficient: usize,
+    /// Local of the friction torque.
+    pub torque: usize,
+    /// Local of the dissipated power.
+    pub power: usize,
+    /// Piston-area parameter.
+    pub piston: usize,
+    /// Return-spring parameter.
+    pub spring: usize,
+    /// Friction-radius parameter.
+    pub radius: usize,
+    /// Friction-faces parameter.
+    pub faces: usize,
+    /// σ0 parameter.
+    pub sigma0: usize,
+}
+
+/// The engine's input and output.
+#[derive(Clone, Copy, Debug)]
+pub struct EngineHandles {
+    /// Input index of the throttle.
+    pub throttle: usize,
+    /// Local of the engine torque.
+    pub torque: usize,
+}
+
+/// A viscous load's parameter and output.
+#[derive(Clone, Copy, Debug)]
+pub struct LoadHandles {
+    /// Parameter index of d.
+    pub viscous: usize,
+    /// Local of the torque it takes.
+    pub torque: usize,
+}
+
+/// A shaft's state, parameters and torque.
+#[derive(Clone, Copy, Debug)]
+pub struct ShaftHandles {
+    /// State index of the twist φ.
+    pub twist: usize,
+    /// Stiffness parameter.
+    pub stiffness: usize,
+    /// Final-drive ratio parameter.
+    pub ratio: usize,
+    /// Local of the shaft torque.
+    pub torque: usize,
+}
+
+/// A wheel's state and parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct WheelHandles {
+    /// State index of ω_w.
+    pub speed: usize,
+    /// Inertia parameter.
+    pub inertia: usize,
+    /// Rolling-radius parameter.
+    pub radius: usize,
+}
+
+/// The vehicle body's state and mass.
+#[derive(Clone, Copy, Debug)]
+pub struct VehicleHandles {
+    /// State index of v.
+    pub velocity: usize,
+    /// Mass parameter.
+    pub mass: usize,
 }
 
 /// Standard gravity, m/s².
@@ -179,6 +315,8 @@ struct Builder {
     /// Signed torque terms (sign, local) acting on each member, collected in
     /// the paper's order.
     terms: Vec<Vec<(f64, usize)>>,
+    /// Indices recorded for the model description.
+    h: Handles,
 }
 
 impl Builder {
@@ -234,6 +372,7 @@ impl Builder {
             unit,
             doc,
             section,
+            kind: default_output_kind(unit),
         });
         let e = self.g.symbol(Symbol::Local(i));
         self.local_of.insert(e, i);
@@ -242,6 +381,14 @@ impl Builder {
 
     fn index_of(&self, local: Expr) -> usize {
         self.local_of[&local]
+    }
+
+    /// Index of the parameter a `Symbol::Param` expression stands for.
+    fn param_index(&self, p: Expr) -> usize {
+        match self.g.as_symbol(p) {
+            Some(Symbol::Param(i)) => i,
+            _ => unreachable!("param_index of a non-parameter expression"),
+        }
     }
 
     fn c(&mut self, v: f64) -> Expr {
@@ -283,6 +430,7 @@ pub fn derive(topo: &Topology) -> Equations {
         omega: Vec::new(),
         inertia: Vec::new(),
         terms: Vec::new(),
+        h: Handles::default(),
     };
     members(&mut b, topo);
     let (throttle_input, pressure_inputs) = inputs(&mut b, topo);
@@ -297,7 +445,7 @@ pub fn derive(topo: &Topology) -> Equations {
 /// Member speeds (the first states, in system (2) order) and inertias.
 fn members(b: &mut Builder, topo: &Topology) {
     for m in &topo.members {
-        let (_, w) = b.state(
+        let (speed, w) = b.state(
             format!("omega_{}", m.name),
             format!("ω_{}", m.name),
             StateKind::MemberSpeed,
@@ -312,6 +460,8 @@ fn members(b: &mut Builder, topo: &Topology) {
             format!("inertia of member `{}`", m.name),
         );
         b.inertia.push(j);
+        let inertia = b.param_index(j);
+        b.h.members.push(MemberHandles { speed, inertia });
     }
 
     b.terms = vec![Vec::new(); topo.members.len()];
@@ -361,6 +511,10 @@ fn engine(b: &mut Builder, topo: &Topology, throttle_input: Option<usize>) {
             Section::Engine,
         );
         let idx = b.index_of(local);
+        b.h.engine = Some(EngineHandles {
+            throttle: ui,
+            torque: idx,
+        });
         b.terms[engine.member].push((1.0, idx));
         b.powered.push((idx, engine.member));
     }
@@ -429,6 +583,7 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
         let ct = b.g.mul(c, theta);
         let dd = b.g.mul(d, dw);
         let tcomp = b.g.add(ct, dd);
+        let discrepancy = b.index_of(dw);
         let letters = ["a", "b", "c"];
         let comp_name = format!("T_{}{}", letters[comp], sfx);
         let tcomp = b.local(
@@ -438,6 +593,7 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
             format!("torque of the compliant element of `{}`", set.name),
             Section::GearSets,
         );
+        let mut torques = [0; 3];
         for port in 0..3 {
             let idx = if port == comp {
                 b.index_of(tcomp)
@@ -454,9 +610,20 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
                 );
                 b.index_of(l)
             };
+            torques[port] = idx;
             b.terms[set.ports[port]].push((1.0, idx));
             b.powered.push((idx, set.ports[port]));
         }
+        b.h.gear_sets.push(GearSetHandles {
+            twist: theta_i,
+            ratio: b.param_index(k),
+            stiffness: b.param_index(c),
+            damping: b.param_index(d),
+            discrepancy,
+            torques,
+            // Filled in with the element powers.
+            powers: [usize::MAX; 3],
+        });
     }
 }
 
@@ -574,6 +741,8 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
             format!("LuGre state rate of `{}`", se.name),
             Section::Friction,
         );
+        let dz_i = b.index_of(dz);
+        b.locals[dz_i].kind = OutputKind::Other;
         b.derivatives[z_i] = Some(dz);
         // μ_f = σ0·z + σ1·ż
         let s0z = b.g.mul(sigma0, z);
@@ -586,6 +755,8 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
             format!("friction coefficient of `{}`", se.name),
             Section::Friction,
         );
+        let mu_i = b.index_of(mu);
+        b.locals[mu_i].kind = OutputKind::FrictionCoefficient;
         // T_FC = F_N·μ_f·R_f·n_f
         let t = b.g.product(&[fn_, mu, radius, plates]);
         let t = b.local(
@@ -596,6 +767,22 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
             Section::Friction,
         );
         let ti = b.index_of(t);
+        b.h.shift_elements.push(ShiftHandles {
+            command: pressure_inputs[ei],
+            pressure: p_i,
+            bristle: z_i,
+            slip: b.index_of(slip),
+            clamp_force: b.index_of(fn_),
+            friction_coefficient: mu_i,
+            torque: ti,
+            // Filled in with the element powers.
+            power: usize::MAX,
+            piston: b.param_index(area),
+            spring: b.param_index(spring),
+            radius: b.param_index(radius),
+            faces: b.param_index(plates),
+            sigma0: b.param_index(sigma0),
+        });
         b.terms[se.to].push((1.0, ti));
         if let Some(from) = se.from {
             b.terms[from].push((-1.0, ti));
@@ -621,6 +808,10 @@ fn loads(b: &mut Builder, topo: &Topology) {
             Section::LoadSide,
         );
         let li = b.index_of(t);
+        b.h.loads.push(LoadHandles {
+            viscous: b.param_index(d),
+            torque: li,
+        });
         b.terms[load.member].push((-1.0, li));
         b.powered.push((li, load.member));
     }
@@ -689,6 +880,12 @@ fn load_side(b: &mut Builder, topo: &Topology) {
             Section::LoadSide,
         );
         let li = b.index_of(t);
+        b.h.shafts.push(ShaftHandles {
+            twist: phi_i,
+            stiffness: b.param_index(c),
+            ratio: b.param_index(u0),
+            torque: li,
+        });
         b.terms[shaft.from].push((-1.0, li));
         b.powered.push((li, shaft.from));
         wheel_drive[shaft.to].push((u0, t));
@@ -707,6 +904,10 @@ fn load_side(b: &mut Builder, topo: &Topology) {
             "kg",
             "vehicle mass".into(),
         );
+        b.h.vehicle = Some(VehicleHandles {
+            velocity: v_i,
+            mass: b.param_index(m),
+        });
         let l = b.param(
             format!("L_{}", veh.name),
             veh.wheelbase,
@@ -807,6 +1008,8 @@ fn load_side(b: &mut Builder, topo: &Topology) {
                 format!("tire adhesion coefficient of `{}`", wheel.name),
                 Section::LoadSide,
             );
+            let mu_i = b.index_of(mu);
+            b.locals[mu_i].kind = OutputKind::FrictionCoefficient;
             mu_tire.push(mu);
             radius.push(r);
             rolling.push((f, pv));
@@ -880,6 +1083,11 @@ fn load_side(b: &mut Builder, topo: &Topology) {
                 "kg·m²",
                 format!("inertia of wheel `{}`", wheel.name),
             );
+            b.h.wheels.push(WheelHandles {
+                speed: wheel_states[wi],
+                inertia: b.param_index(jw),
+                radius: b.param_index(radius[wi]),
+            });
             let fx = b.g.mul(rz[wi], mu_tire[wi]);
             let fx = b.local(
                 format!("F_x_{}", wheel.name),
@@ -954,24 +1162,36 @@ fn balances_and_powers(
             "power of `{name}` delivered to member `{}`",
             topo.members[member].name
         );
-        b.local(format!("P{}", &name[1..]), p, "W", doc, Section::Powers);
-    }
-    for se in &topo.shift_elements {
-        let t = find_local(&b, &format!("T_{}", se.name));
-        let s = find_local(&b, &format!("slip_{}", se.name));
-        if let (Some(t), Some(s)) = (t, s) {
-            let te = b.g.symbol(Symbol::Local(t));
-            let sl = b.g.symbol(Symbol::Local(s));
-            let p = b.g.mul(te, sl);
-            b.local(
-                format!("P_{}", se.name),
-                p,
-                "W",
-                format!("power dissipated in `{}`", se.name),
-                Section::Powers,
-            );
+        let pl = b.local(format!("P{}", &name[1..]), p, "W", doc, Section::Powers);
+        let pi = b.index_of(pl);
+        for set in &mut b.h.gear_sets {
+            for port in 0..3 {
+                if set.torques[port] == li {
+                    set.powers[port] = pi;
+                }
+            }
         }
     }
+    for (ei, se) in topo.shift_elements.iter().enumerate() {
+        let (t, s) = (b.h.shift_elements[ei].torque, b.h.shift_elements[ei].slip);
+        let te = b.g.symbol(Symbol::Local(t));
+        let sl = b.g.symbol(Symbol::Local(s));
+        let p = b.g.mul(te, sl);
+        let pl = b.local(
+            format!("P_{}", se.name),
+            p,
+            "W",
+            format!("power dissipated in `{}`", se.name),
+            Section::Powers,
+        );
+        b.h.shift_elements[ei].power = b.index_of(pl);
+    }
+    debug_assert!(
+        b.h.gear_sets
+            .iter()
+            .all(|s| s.powers.iter().all(|&p| p != usize::MAX)),
+        "every gear-set port has its power"
+    );
 
     let derivatives = b
         .derivatives
@@ -988,11 +1208,8 @@ fn balances_and_powers(
         derivatives,
         balances,
         throttle_input,
+        handles: b.h,
     }
-}
-
-fn find_local(b: &Builder, name: &str) -> Option<usize> {
-    b.locals.iter().position(|l| l.name == name)
 }
 
 /// The equations with every local inlined, differentiated: what the
@@ -1087,96 +1304,45 @@ impl Equations {
     }
 }
 
-/// Evaluates the expanded model with the interpreter: the second evaluator
-/// that tests hold generated code against, and what the CLI simulates
-/// `.gear` files with without compiling Rust.
-pub struct Interpreter<'e> {
-    eq: &'e Equations,
-    ex: &'e Expanded,
-    /// Parameter values (defaults unless changed).
-    pub params: Vec<f64>,
-}
-
-impl<'e> Interpreter<'e> {
-    /// An interpreter with the declaration's default parameters.
-    pub fn new(eq: &'e Equations, ex: &'e Expanded) -> Self {
-        Interpreter {
-            eq,
-            ex,
-            params: eq.default_params(),
-        }
-    }
-
-    fn env<'a>(&'a self, t: f64, x: &'a [f64], inputs: &'a [f64]) -> crate::symbolic::Env<'a> {
-        crate::symbolic::Env {
-            states: x,
-            params: &self.params,
-            inputs,
-            time: t,
-            locals: &[],
-        }
-    }
-
-    /// ẋ = f(t, x) for inputs `u` (length M) and their rates `du` (length M).
-    pub fn rhs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<f64> {
-        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
-        self.eq.graph.eval(&self.ex.rhs, &self.env(t, x, &inputs))
-    }
-
-    /// Dense row-major Jacobian ∂f/∂x.
-    pub fn jacobian(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<Vec<f64>> {
-        let n = self.eq.states.len();
-        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
-        let roots: Vec<Expr> = self.ex.jacobian.iter().map(|e| e.2).collect();
-        let values = self.eq.graph.eval(&roots, &self.env(t, x, &inputs));
-        let mut jac = vec![vec![0.0; n]; n];
-        for (&(i, j, _), v) in self.ex.jacobian.iter().zip(values) {
-            jac[i][j] = v;
-        }
-        jac
-    }
-
-    /// ∂f/∂t through the inputs' rates.
-    pub fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<f64> {
-        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
-        self.eq.graph.eval(&self.ex.dfdt, &self.env(t, x, &inputs))
-    }
-
-    /// Every named output (local), in local order.
-    pub fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64]) -> Vec<f64> {
-        let inputs: Vec<f64> = u.iter().chain(du).copied().collect();
-        self.eq
-            .graph
-            .eval(&self.ex.locals, &self.env(t, x, &inputs))
-    }
-}
-
 /// The energy channels of [`derive_audited`], in state order:
-/// (state name, local name of its power, description).
-pub const AUDIT_CHANNELS: [(&str, &str); 8] = [
-    ("W_engine", "engine work"),
+/// (channel, state name, description).
+pub const AUDIT_CHANNELS: [(AuditChannel, &str, &str); 8] = [
+    (AuditChannel::Engine, "W_engine", "engine work"),
     (
+        AuditChannel::Clutches,
         "W_clutches",
         "work dissipated in the clutches and brakes (∫T_FC·ω_slip)",
     ),
     (
+        AuditChannel::GearDampers,
         "W_gear_dampers",
         "work dissipated in the gear-set dampers (∫d·Δω²)",
     ),
     (
+        AuditChannel::ShaftDampers,
         "W_shaft_dampers",
         "work dissipated in the shaft dampers (∫d·φ̇²)",
     ),
     (
+        AuditChannel::TireSlip,
         "W_tire_slip",
         "work dissipated by tire slip (∫F_x·(ω·r − v))",
     ),
     (
+        AuditChannel::Rolling,
         "W_rolling",
         "work taken by rolling resistance (∫F_roll·ω·r)",
     ),
-    ("W_drag", "work taken by air drag (∫F_w·v)"),
-    ("W_loads", "work taken by viscous loads (∫T·ω)"),
+    (
+        AuditChannel::Drag,
+        "W_drag",
+        "work taken by air drag (∫F_w·v)",
+    ),
+    (
+        AuditChannel::Loads,
+        "W_loads",
+        "work taken by viscous loads (∫T·ω)",
+    ),
 ];
 
 /// [`derive`] plus eight quadrature states that integrate the engine work and
@@ -1267,7 +1433,7 @@ pub fn derive_audited(topo: &Topology) -> Equations {
             channels[7].push(sym(&mut eq, Symbol::Local(i)));
         }
     }
-    for ((state, doc), terms) in AUDIT_CHANNELS.iter().zip(channels) {
+    for (&(channel, state, doc), terms) in AUDIT_CHANNELS.iter().zip(channels) {
         let power = eq.graph.sum(&terms);
         let li = eq.locals.len();
         let pname = format!("P_audit{}", &state[1..]);
@@ -1277,14 +1443,16 @@ pub fn derive_audited(topo: &Topology) -> Equations {
             unit: "W",
             doc: format!("power of the energy-audit channel: {doc}"),
             section: Section::Audit,
+            kind: OutputKind::Power,
         });
         let p = eq.graph.symbol(Symbol::Local(li));
+        eq.handles.audit.push((channel, eq.states.len()));
         eq.states.push(StateVar {
-            name: (*state).to_string(),
-            display: (*state).to_string(),
+            name: state.to_string(),
+            display: state.to_string(),
             kind: StateKind::Energy,
             unit: "J",
-            doc: (*doc).to_string(),
+            doc: doc.to_string(),
         });
         eq.derivatives.push(p);
     }

@@ -18,8 +18,10 @@ pub mod analysis;
 pub mod ast;
 pub mod check;
 pub mod codegen;
+pub mod describe;
 pub mod diagnostic;
 pub mod equations;
+pub mod interpret;
 pub mod listing;
 pub mod parse;
 pub mod symbolic;
@@ -30,6 +32,11 @@ pub use diagnostic::{Diagnostic, Diagnostics};
 
 /// A checked model with its derived equations.
 pub struct Compiled {
+    /// The declaration's source text: the `.gear` text as given, or for
+    /// macro input the tokens' `to_string()` (which [`compile_str`] parses
+    /// to the same model). Generated and interpreted models carry it in
+    /// their description, for analyses that start from the declaration.
+    pub source: String,
     /// Doc comments of the declaration.
     pub docs: Vec<String>,
     /// The resolved topology.
@@ -48,13 +55,7 @@ impl Compiled {
 
     /// The generated Rust module as tokens.
     pub fn generate(&self, opts: &CodegenOptions) -> proc_macro2::TokenStream {
-        codegen::generate(
-            &self.equations,
-            &self.expanded,
-            &self.docs,
-            &self.listing(),
-            opts,
-        )
+        codegen::generate(self, opts)
     }
 
     /// The same model with the energy-audit quadratures of
@@ -63,6 +64,7 @@ impl Compiled {
         let mut equations = equations::derive_audited(&self.topology);
         let expanded = equations.expand();
         Compiled {
+            source: self.source.clone(),
             docs: self.docs.clone(),
             topology: self.topology.clone(),
             equations,
@@ -70,17 +72,24 @@ impl Compiled {
         }
     }
 
-    /// An interpreter over the same DAG as the generated code.
-    pub fn interpreter(&self) -> equations::Interpreter<'_> {
-        equations::Interpreter::new(&self.equations, &self.expanded)
+    /// The model's description (what the generated `DESCRIPTION` holds).
+    pub fn description(&self) -> describe::OwnedDescription {
+        describe::describe(self)
+    }
+
+    /// The model, interpreted: an [`orrery_runtime::Model`] evaluating the
+    /// same DAG as the generated code, built at run time.
+    pub fn model(&self) -> interpret::InterpretedModel {
+        interpret::InterpretedModel::new(self)
     }
 }
 
-fn compile_model(model: ast::Model) -> Result<Compiled, Diagnostics> {
+fn compile_model(model: ast::Model, source: String) -> Result<Compiled, Diagnostics> {
     let topology = check::check(&model)?;
     let mut equations = equations::derive(&topology);
     let expanded = equations.expand();
     Ok(Compiled {
+        source,
         docs: model.docs,
         topology,
         equations,
@@ -90,12 +99,13 @@ fn compile_model(model: ast::Model) -> Result<Compiled, Diagnostics> {
 
 /// Parses, checks and derives a model from `.gear` source text.
 pub fn compile_str(source: &str) -> Result<Compiled, Diagnostics> {
-    compile_model(parse::parse_str(source)?)
+    compile_model(parse::parse_str(source)?, source.to_string())
 }
 
 /// Parses, checks and derives a model from macro input tokens.
 pub fn compile_tokens(tokens: proc_macro2::TokenStream) -> Result<Compiled, Diagnostics> {
-    compile_model(parse::parse_tokens(tokens)?)
+    let source = tokens.to_string();
+    compile_model(parse::parse_tokens(tokens)?, source)
 }
 
 /// Compiles `.gear` source into a formatted Rust file (for build scripts):

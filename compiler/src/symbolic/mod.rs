@@ -93,7 +93,7 @@ mod graph;
 mod simplify;
 
 pub use emit::{Assignment, Naming, emit_block, emit_expr, emit_locals};
-pub use eval::{Env, Tape};
+pub use eval::{Env, Layout, Tape};
 pub use graph::ExprGraph;
 
 /// Handle to a node of an [`ExprGraph`]. Cheap to copy; only meaningful for

@@ -1,0 +1,357 @@
+//! The model description ([`orrery_runtime::model::Description`]) of a
+//! compiled model, built once from the equations and the topology.
+//!
+//! Both kinds of model read it from here: code generation writes it out as
+//! the generated `DESCRIPTION` static, the interpreter
+//! ([`crate::interpret::InterpretedModel`]) hands it out borrowed. So the two
+//! agree field for field by construction, and no consumer rebuilds a name.
+
+use crate::Compiled;
+use crate::ast;
+use orrery_runtime::model::{
+    Audit, Description, ElementId, ElementSet, Engine, Gear, GearSet, GearSetKind, InputId,
+    InputKind, Member, MemberId, MemberRole, OutputId, OutputKind, ParamId, Parameter, RigLoad,
+    Shaft, ShiftElement, StateId, StateKind, Variable, Vehicle, Wheel,
+};
+use std::sync::Mutex;
+
+/// A [`Description`] that owns its text and lists (what
+/// [`Description<'_, String>`] borrows from).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OwnedDescription {
+    /// The model's name.
+    pub name: String,
+    /// The declaration's source text.
+    pub source: String,
+    /// States, in state-vector order.
+    pub states: Vec<Variable<String, StateKind>>,
+    /// Inputs, in input-vector order.
+    pub inputs: Vec<Variable<String, InputKind>>,
+    /// Named outputs, in output order.
+    pub outputs: Vec<Variable<String, OutputKind>>,
+    /// Parameters, in parameter order.
+    pub params: Vec<Parameter<String>>,
+    /// Members, in declaration order.
+    pub members: Vec<Member<String>>,
+    /// Gear sets.
+    pub gear_sets: Vec<GearSet<String>>,
+    /// Clutches and brakes (friction curves interned, see [`intern_curve`]).
+    pub shift_elements: Vec<ShiftElement<'static, String>>,
+    /// The shift matrix.
+    pub gears: Vec<Gear<String>>,
+    /// The input member.
+    pub input_member: MemberId,
+    /// The output members.
+    pub output_members: Vec<MemberId>,
+    /// The engine's member, throttle, torque output and full-load curve.
+    pub engine: Option<(MemberId, InputId, OutputId, Vec<(f64, f64)>)>,
+    /// Viscous rig loads.
+    pub rig_loads: Vec<RigLoad<String>>,
+    /// The vehicle: name, velocity, mass, shafts, wheels.
+    pub vehicle: Option<OwnedVehicle>,
+    /// Energy-audit quadratures.
+    pub audit: Vec<Audit>,
+    /// Structural non-zeros of ∂f/∂x, row-major.
+    pub jacobian_pattern: Vec<(u32, u32)>,
+}
+
+/// The owned parts of a [`Vehicle`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct OwnedVehicle {
+    /// Name in the declaration.
+    pub name: String,
+    /// Body velocity.
+    pub velocity: StateId,
+    /// Body mass.
+    pub mass: ParamId,
+    /// Shafts.
+    pub shafts: Vec<Shaft<String>>,
+    /// Wheels.
+    pub wheels: Vec<Wheel<String>>,
+}
+
+impl OwnedDescription {
+    /// The description, borrowed.
+    pub fn borrow(&self) -> Description<'_, String> {
+        Description {
+            name: self.name.clone(),
+            source: self.source.clone(),
+            states: &self.states,
+            inputs: &self.inputs,
+            outputs: &self.outputs,
+            params: &self.params,
+            members: &self.members,
+            gear_sets: &self.gear_sets,
+            shift_elements: &self.shift_elements,
+            gears: &self.gears,
+            input_member: self.input_member,
+            output_members: &self.output_members,
+            engine: self
+                .engine
+                .as_ref()
+                .map(|(member, throttle, torque, curve)| Engine {
+                    member: *member,
+                    throttle: *throttle,
+                    torque: *torque,
+                    curve,
+                }),
+            rig_loads: &self.rig_loads,
+            vehicle: self.vehicle.as_ref().map(|v| Vehicle {
+                name: v.name.clone(),
+                velocity: v.velocity,
+                mass: v.mass,
+                shafts: &v.shafts,
+                wheels: &v.wheels,
+            }),
+            audit: &self.audit,
+            jacobian_pattern: &self.jacobian_pattern,
+        }
+    }
+}
+
+/// A friction curve with a `'static` lifetime, as a [`ShiftElement`] in a
+/// slice of the description must hold one (the element borrows its curve
+/// and the slice of elements is borrowed itself, so an owner cannot lend
+/// both from its own fields without unsafe code).
+///
+/// Curves are interned in a process-wide pool, compared bit for bit: the
+/// memory kept is bounded by the distinct curves ever described (a few
+/// hundred bytes per friction material), not by the number of models built.
+pub fn intern_curve(curve: &[(f64, f64)]) -> &'static [(f64, f64)] {
+    static POOL: Mutex<Vec<&'static [(f64, f64)]>> = Mutex::new(Vec::new());
+    let same = |a: &[(f64, f64)]| {
+        a.len() == curve.len()
+            && a.iter()
+                .zip(curve)
+                .all(|(p, q)| p.0.to_bits() == q.0.to_bits() && p.1.to_bits() == q.1.to_bits())
+    };
+    let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(&c) = pool.iter().find(|c| same(c)) {
+        return c;
+    }
+    let c: &'static [(f64, f64)] = Box::leak(curve.to_vec().into_boxed_slice());
+    pool.push(c);
+    c
+}
+
+fn id(i: usize) -> u32 {
+    u32::try_from(i).expect("model dimensions fit in u32")
+}
+
+/// The description of a compiled model.
+pub fn describe(c: &Compiled) -> OwnedDescription {
+    let eq = &c.equations;
+    let topo = &c.topology;
+    let h = &eq.handles;
+    let st = |i: usize| StateId(id(i));
+    let inp = |i: usize| InputId(id(i));
+    let out = |i: usize| OutputId(id(i));
+    let par = |i: usize| ParamId(id(i));
+    let mem = |i: usize| MemberId(id(i));
+
+    let states = eq
+        .states
+        .iter()
+        .map(|s| Variable {
+            name: s.name.clone(),
+            unit: s.unit,
+            kind: s.kind,
+            doc: s.doc.clone(),
+        })
+        .collect();
+    let mut input_kinds: Vec<Option<InputKind>> = vec![None; eq.inputs.len()];
+    if let Some(e) = &h.engine {
+        input_kinds[e.throttle] = Some(InputKind::Throttle);
+    }
+    for (ei, se) in h.shift_elements.iter().enumerate() {
+        input_kinds[se.command] = Some(InputKind::PressureCommand(ElementId(id(ei))));
+    }
+    let inputs = eq
+        .inputs
+        .iter()
+        .zip(input_kinds)
+        .map(|(v, kind)| Variable {
+            name: v.name.clone(),
+            unit: v.unit,
+            kind: kind.expect("every input is the throttle or a pressure command"),
+            doc: v.doc.clone(),
+        })
+        .collect();
+    let outputs = eq
+        .locals
+        .iter()
+        .map(|l| Variable {
+            name: l.name.clone(),
+            unit: l.unit,
+            kind: l.kind,
+            doc: l.doc.clone(),
+        })
+        .collect();
+    let params = eq
+        .params
+        .iter()
+        .map(|p| Parameter {
+            name: p.name.clone(),
+            unit: p.unit,
+            default: p.default,
+            doc: p.doc.clone(),
+        })
+        .collect();
+    let members = topo
+        .members
+        .iter()
+        .zip(&h.members)
+        .map(|(m, mh)| Member {
+            name: m.name.clone(),
+            role: match m.role {
+                ast::MemberRole::Input => MemberRole::Input,
+                ast::MemberRole::Output => MemberRole::Output,
+                ast::MemberRole::Internal => MemberRole::Inner,
+            },
+            speed: st(mh.speed),
+            inertia: par(mh.inertia),
+        })
+        .collect();
+    let gear_sets = topo
+        .gearsets
+        .iter()
+        .zip(&h.gear_sets)
+        .map(|(g, gh)| GearSet {
+            name: g.name.clone(),
+            kind: match g.kind {
+                ast::GearSetKind::Simple => GearSetKind::Simple,
+                ast::GearSetKind::DoublePinion => GearSetKind::DoublePinion,
+            },
+            ports: g.ports.map(mem),
+            compliant_port: g.compliant_port() as u8,
+            twist: st(gh.twist),
+            ratio: par(gh.ratio),
+            stiffness: par(gh.stiffness),
+            damping: par(gh.damping),
+            discrepancy: out(gh.discrepancy),
+            torques: gh.torques.map(out),
+            powers: gh.powers.map(out),
+        })
+        .collect();
+    let shift_elements = topo
+        .shift_elements
+        .iter()
+        .zip(&h.shift_elements)
+        .map(|(s, sh)| ShiftElement {
+            name: s.name.clone(),
+            from: s.from.map(mem),
+            to: mem(s.to),
+            command: inp(sh.command),
+            pressure: st(sh.pressure),
+            bristle: st(sh.bristle),
+            slip: out(sh.slip),
+            clamp_force: out(sh.clamp_force),
+            friction_coefficient: out(sh.friction_coefficient),
+            torque: out(sh.torque),
+            power: out(sh.power),
+            piston: par(sh.piston),
+            spring: par(sh.spring),
+            radius: par(sh.radius),
+            faces: par(sh.faces),
+            sigma0: par(sh.sigma0),
+            friction_curve: intern_curve(&topo.frictions[s.friction].curve),
+        })
+        .collect();
+    let gears = topo
+        .gears
+        .iter()
+        .map(|g| Gear {
+            name: g.name.clone(),
+            elements: g
+                .elements
+                .iter()
+                .fold(ElementSet::EMPTY, |set, &e| set.with(ElementId(id(e)))),
+        })
+        .collect();
+    let engine = match (&topo.engine, &h.engine) {
+        (Some(e), Some(eh)) => Some((
+            mem(e.member),
+            inp(eh.throttle),
+            out(eh.torque),
+            e.curve.clone(),
+        )),
+        _ => None,
+    };
+    let rig_loads = topo
+        .loads
+        .iter()
+        .zip(&h.loads)
+        .map(|(l, lh)| RigLoad {
+            name: l.name.clone(),
+            member: mem(l.member),
+            viscous: par(lh.viscous),
+            torque: out(lh.torque),
+        })
+        .collect();
+    let vehicle = match (&topo.vehicle, &h.vehicle) {
+        (Some(v), Some(vh)) => Some(OwnedVehicle {
+            name: v.name.clone(),
+            velocity: st(vh.velocity),
+            mass: par(vh.mass),
+            shafts: topo
+                .shafts
+                .iter()
+                .zip(&h.shafts)
+                .map(|(s, sh)| Shaft {
+                    name: s.name.clone(),
+                    from: mem(s.from),
+                    wheel: id(s.to),
+                    twist: st(sh.twist),
+                    stiffness: par(sh.stiffness),
+                    ratio: par(sh.ratio),
+                    torque: out(sh.torque),
+                })
+                .collect(),
+            wheels: topo
+                .wheels
+                .iter()
+                .zip(&h.wheels)
+                .map(|(w, wh)| Wheel {
+                    name: w.name.clone(),
+                    speed: st(wh.speed),
+                    inertia: par(wh.inertia),
+                    radius: par(wh.radius),
+                })
+                .collect(),
+        }),
+        _ => None,
+    };
+    let audit = h
+        .audit
+        .iter()
+        .map(|&(channel, state)| Audit {
+            channel,
+            state: st(state),
+        })
+        .collect();
+    let jacobian_pattern = c
+        .expanded
+        .jacobian
+        .iter()
+        .map(|&(i, j, _)| (id(i), id(j)))
+        .collect();
+    OwnedDescription {
+        name: eq.name.clone(),
+        source: c.source.clone(),
+        states,
+        inputs,
+        outputs,
+        params,
+        members,
+        gear_sets,
+        shift_elements,
+        gears,
+        input_member: mem(topo.input),
+        output_members: topo.outputs.iter().map(|&m| mem(m)).collect(),
+        engine,
+        rig_loads,
+        vehicle,
+        audit,
+        jacobian_pattern,
+    }
+}
