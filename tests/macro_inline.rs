@@ -54,3 +54,35 @@ fn locked_stage_balances_at_the_kinematic_ratio() {
     // Pressure at its command: no pressure rate.
     assert_eq!(dx[stage::state::p_B], 0.0);
 }
+
+/// The macro's model implements `orrery_runtime::Model` too: its
+/// description carries the declaration (as the tokens' text, which compiles
+/// to the same model) and its trait functions are the generated ones.
+#[test]
+fn the_macro_model_implements_the_model_trait() {
+    use orrery::runtime::Model;
+    let model = stage::Stage::new([0.0, 20e5]);
+    let d = Model::description(&model);
+    assert_eq!(d.name, "Stage");
+    let names: Vec<&str> = d.states.iter().map(|v| v.name).collect();
+    assert_eq!(names, stage::STATE_NAMES);
+    let brake = d.shift_element("B").expect("brake B is described");
+    let b = &d.shift_elements[brake.index()];
+    assert!(b.is_brake());
+    assert_eq!(d.members[b.to.index()].name, "ring");
+    assert_eq!(d.inputs[b.command.index()].name, "p_cmd_B");
+    // The source text is the macro input; it compiles to the same model.
+    let recompiled = orrery::compiler::compile_str(d.source).expect("the source text compiles");
+    assert_eq!(recompiled.listing(), stage::LISTING);
+    // Through the trait with explicit inputs, as through System with them
+    // as signals.
+    let mut x = [0.0; stage::N];
+    x[stage::state::omega_sun] = 40.0;
+    x[stage::state::omega_carrier] = 9.0;
+    x[stage::state::p_B] = 20e5;
+    let (mut a, mut b) = ([0.0; stage::N], [0.0; stage::N]);
+    Model::rhs(&model, 0.0, &x, &[0.0, 20e5], &[0.0; stage::M], &mut a);
+    System::rhs(&model, 0.0, &x, &mut b);
+    assert_eq!(a, b);
+    assert!(a[stage::state::omega_sun] != 0.0);
+}

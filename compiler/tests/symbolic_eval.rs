@@ -206,8 +206,11 @@ fn each_node_is_evaluated_once() {
         e = g.add(p, x);
     }
     let tape = g.tape(&[e]);
-    assert_eq!(tape.len(), g.reachable(&[e]).len());
-    assert!(tape.len() <= 1 + 3 * 60);
+    // One instruction per computed node at most (symbols and constants are
+    // registers, a product used once by a sum fuses into it): the DAG's
+    // three nodes a level, never the tree.
+    assert!(tape.len() <= g.reachable(&[e]).len());
+    assert!(tape.len() <= 3 * 60, "{} instructions", tape.len());
     let env = Env {
         states: &[0.5],
         params: &[],
