@@ -590,3 +590,33 @@ fn wrong_slice_lengths_panic() {
         assert!(r.is_err(), "a wrong length must panic");
     }
 }
+
+/// The interpreted model owns its data: `Clone + Send + 'static`, so a
+/// sweep can hand a copy to each thread; a clone evaluates like the
+/// original and its parameters are its own.
+#[test]
+fn the_interpreted_model_is_an_owned_value() {
+    fn owned<T: Clone + Send + 'static>(t: &T) -> T {
+        t.clone()
+    }
+    let compiled = compile_str(orrery::models::SIMPSON_SOURCE).expect("compiles");
+    let original = compiled.model();
+    drop(compiled);
+    let mut copy = std::thread::spawn({
+        let m = owned(&original);
+        move || m
+    })
+    .join()
+    .expect("the thread returns the model");
+    let d = original.description();
+    let mut rng = Rng::new(5);
+    let (x, u, du) = random_point(&mut rng, &d);
+    let (mut a, mut b) = (vec![0.0; d.n()], vec![0.0; d.n()]);
+    original.rhs(0.0, &x, &u, &du, &mut a);
+    copy.rhs(0.0, &x, &u, &du, &mut b);
+    assert_eq!(a, b);
+    let j = d.members[0].inertia;
+    copy.set_param(j, 1.0);
+    assert_eq!(original.param(j), d.params[j.index()].default);
+    assert_eq!(copy.param(j), 1.0);
+}
