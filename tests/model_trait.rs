@@ -294,7 +294,7 @@ fn assert_close(what: &str, a: &[f64], b: &[f64]) {
 fn assert_same_functions(generated: &impl Model, interpreted: &impl Model) {
     let d = generated.description();
     let (n, k) = (d.n(), d.outputs.len());
-    let mut rng = Rng::new(0x5EED_0F_7E57);
+    let mut rng = Rng::new(0x005E_ED0F_7E57);
     for _ in 0..120 {
         let (x, u, du) = random_point(&mut rng, &d);
         let t = rng.uniform(0.0, 10.0);

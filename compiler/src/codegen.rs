@@ -729,8 +729,13 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
     let input_member = member_id(d.input_member);
     let output_members = d.output_members.iter().map(|&m| member_id(m));
     let engine = match &d.engine {
-        Some((m, th, tq, c)) => {
-            let (m, th, tq, c) = (member_id(*m), input_id(*th), output_id(*tq), curve(c));
+        Some(e) => {
+            let (m, th, tq, c) = (
+                member_id(e.member),
+                input_id(e.throttle),
+                output_id(e.torque),
+                curve(&e.curve),
+            );
             quote!(Some(model::Engine { member: #m, throttle: #th, torque: #tq, curve: #c }))
         }
         None => quote!(None),

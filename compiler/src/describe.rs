@@ -43,8 +43,8 @@ pub struct OwnedDescription {
     pub input_member: MemberId,
     /// The output members.
     pub output_members: Vec<MemberId>,
-    /// The engine's member, throttle, torque output and full-load curve.
-    pub engine: Option<(MemberId, InputId, OutputId, Vec<(f64, f64)>)>,
+    /// The engine.
+    pub engine: Option<OwnedEngine>,
     /// Viscous rig loads.
     pub rig_loads: Vec<RigLoad<String>>,
     /// The vehicle: name, velocity, mass, shafts, wheels.
@@ -53,6 +53,19 @@ pub struct OwnedDescription {
     pub audit: Vec<Audit>,
     /// Structural non-zeros of ∂f/∂x, row-major.
     pub jacobian_pattern: Vec<(u32, u32)>,
+}
+
+/// The owned parts of an [`Engine`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct OwnedEngine {
+    /// Member it drives.
+    pub member: MemberId,
+    /// The throttle input.
+    pub throttle: InputId,
+    /// Its torque output.
+    pub torque: OutputId,
+    /// Full-load curve (rad/s ⇒ N·m).
+    pub curve: Vec<(f64, f64)>,
 }
 
 /// The owned parts of a [`Vehicle`].
@@ -86,15 +99,12 @@ impl OwnedDescription {
             gears: &self.gears,
             input_member: self.input_member,
             output_members: &self.output_members,
-            engine: self
-                .engine
-                .as_ref()
-                .map(|(member, throttle, torque, curve)| Engine {
-                    member: *member,
-                    throttle: *throttle,
-                    torque: *torque,
-                    curve,
-                }),
+            engine: self.engine.as_ref().map(|e| Engine {
+                member: e.member,
+                throttle: e.throttle,
+                torque: e.torque,
+                curve: &e.curve,
+            }),
             rig_loads: &self.rig_loads,
             vehicle: self.vehicle.as_ref().map(|v| Vehicle {
                 name: v.name.clone(),
@@ -269,12 +279,12 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
         })
         .collect();
     let engine = match (&topo.engine, &h.engine) {
-        (Some(e), Some(eh)) => Some((
-            mem(e.member),
-            inp(eh.throttle),
-            out(eh.torque),
-            e.curve.clone(),
-        )),
+        (Some(e), Some(eh)) => Some(OwnedEngine {
+            member: mem(e.member),
+            throttle: inp(eh.throttle),
+            torque: out(eh.torque),
+            curve: e.curve.clone(),
+        }),
         _ => None,
     };
     let rig_loads = topo
