@@ -748,6 +748,10 @@ fn other_scenarios_of_a_large_model_get_three_figures() {
         "my_run_1-gearsets",
         &["Powers at the elements of EG2"],
     );
+    // The commanded pressures are drawn pale and left out of the legend.
+    let svg = std::fs::read_to_string(dir.path().join("my_run_1-elements.svg")).unwrap();
+    assert!(!svg.contains("FC1 commanded"));
+    assert!(svg.lines().any(|l| l.trim() == "FC1"), "FC1 in the legend");
 }
 
 #[test]
@@ -794,6 +798,27 @@ fn other_scenarios_of_a_small_model_without_vehicle_get_one_figure_without_veloc
             "ring (drum)",
         ],
     );
+}
+
+#[test]
+fn a_run_without_gear_information_gets_no_gear_panel_unless_its_figure_is_about_gears() {
+    let mut s = rig("coast");
+    s.gear = sig(|_| f64::NAN);
+    s.events.clear();
+    let r = s.build();
+    let f = &figure_panels(&r).unwrap()[0];
+    assert_eq!(
+        f.panels[1].caption,
+        "(b) Pressures of C1, C2, B1 (pale: commanded)"
+    );
+    assert!(
+        captions(f).iter().all(|c| !c.contains("Gear")),
+        "{:?}",
+        captions(f)
+    );
+    let mut r = r;
+    r.scenario = "full-throttle".into();
+    assert_layout_error(&r, "full-throttle.png", &["`gear`", "no `gear` events"]);
 }
 
 #[test]

@@ -371,8 +371,9 @@ fn gear_number(name: &str) -> Option<f64> {
 
 /// The gear over time as the corners of a step line: from the layout's gear
 /// column, or, if that column holds no gear at all (every sample NaN), from
-/// the `gear` events.
-fn gear_steps(src: &Source<'_>) -> Result<Vec<(f64, f64)>, String> {
+/// the `gear` events; `None` if neither holds a gear (a run with scripted
+/// pressures and no shift controller).
+fn gear_steps(src: &Source<'_>) -> Result<Option<Vec<(f64, f64)>>, String> {
     let t = src.time();
     let t_end = t[t.len() - 1];
     let gear = src.get("the gear", src.layout().gear, Quantity::Plain)?;
@@ -390,10 +391,7 @@ fn gear_steps(src: &Source<'_>) -> Result<Vec<(f64, f64)>, String> {
         }
     }
     if changes.is_empty() {
-        return Err(format!(
-            "the gear: the layout's column `gear` holds no gear and there are no `gear` events in the results of scenario `{}`",
-            src.results.scenario
-        ));
+        return Ok(None);
     }
     let mut steps = Vec::with_capacity(2 * changes.len() + 1);
     for (k, &(ti, g)) in changes.iter().enumerate() {
@@ -407,12 +405,15 @@ fn gear_steps(src: &Source<'_>) -> Result<Vec<(f64, f64)>, String> {
     {
         steps.push((t_end, g));
     }
-    Ok(steps)
+    Ok(Some(steps))
 }
 
-fn gear_panel(src: &Source<'_>) -> Result<Panel, String> {
-    let steps = gear_steps(src)?;
-    Ok(Panel {
+/// The gear over time; `None` if the run has no gear information.
+fn gear_panel(src: &Source<'_>) -> Result<Option<Panel>, String> {
+    let Some(steps) = gear_steps(src)? else {
+        return Ok(None);
+    };
+    Ok(Some(Panel {
         integer_y: true,
         ..panel(
             "Gear",
@@ -424,7 +425,7 @@ fn gear_panel(src: &Source<'_>) -> Result<Panel, String> {
                 faint: false,
             }],
         )
-    })
+    }))
 }
 
 fn speeds_panel(src: &Source<'_>) -> Result<Panel, String> {
@@ -833,7 +834,12 @@ pub(super) fn full_throttle(src: &Source<'_>, stem: &str) -> Result<Figure, Stri
             SPEED,
             vec![src.curve_of(&with_member("input", &l.input_member), src.input_speed()?)],
         ),
-        gear_panel(src)?,
+        gear_panel(src)?.ok_or_else(|| {
+            format!(
+                "the gear: the layout's column `gear` holds no gear and there are no `gear` events in the results of scenario `{}`",
+                src.results.scenario
+            )
+        })?,
     ];
     match src.vehicle_curve()? {
         Some(v) => panels.push(panel("Vehicle velocity", VELOCITY, vec![v])),
@@ -928,9 +934,12 @@ pub(super) fn element_panels(src: &Source<'_>) -> Result<Vec<Panel>, String> {
 }
 
 /// The first panels of the generic figure set: input and output speeds,
-/// gear, and vehicle velocity only if the load is a vehicle.
+/// gear (if the run has gear information: a `gear` column that is not all
+/// NaN, or `gear` events), and vehicle velocity only if the load is a
+/// vehicle.
 pub(super) fn main_panels(src: &Source<'_>) -> Result<Vec<Panel>, String> {
-    let mut main = vec![speeds_panel(src)?, gear_panel(src)?];
+    let mut main = vec![speeds_panel(src)?];
+    main.extend(gear_panel(src)?);
     if let Some(v) = src.vehicle_curve()? {
         main.push(panel("Vehicle velocity", VELOCITY, vec![v]));
     }
@@ -1017,6 +1026,75 @@ mod tests {
         assert_eq!(member_with_speed(&[1.0, 2.0], &members), None);
         assert_eq!(member_with_speed(&[5.0, 5.0], &members), None);
         assert_eq!(clutch_sides(&[-2.0, 2.0], &members[1..]), Some(("b", "c")));
+    }
+
+    /// Results of one gear set whose carrier is on the output member and
+    /// whose sun and ring are on another member.
+    fn one_set() -> Results {
+        use crate::sim::{Column, GearSetColumns, Layout, RunStats};
+        let t: Vec<f64> = (0..50).map(|k| 0.01 * k as f64).collect();
+        let out: Vec<f64> = t.iter().map(|t| 100.0 + 50.0 * t).collect();
+        let other: Vec<f64> = t.iter().map(|t| 300.0 - 20.0 * t).collect();
+        let torque = |a: f64| t.iter().map(|t| a * (1.0 + t)).collect::<Vec<f64>>();
+        let (ta, tb, tc) = (torque(40.0), torque(-130.0), torque(90.0));
+        let power = |tq: &[f64], w: &[f64]| tq.iter().zip(w).map(|(a, b)| a * b).collect();
+        let names = ["t", "w_out", "w_other", "Ta", "Tb", "Tc", "Pa", "Pb", "Pc"];
+        let units = ["s", "rad/s", "rad/s", "N·m", "N·m", "N·m", "W", "W", "W"];
+        Results {
+            scenario: "s".into(),
+            model: "m".into(),
+            columns: names
+                .iter()
+                .zip(units)
+                .map(|(n, u)| Column {
+                    name: n.to_string(),
+                    unit: u.into(),
+                })
+                .collect(),
+            data: vec![
+                t.clone(),
+                out.clone(),
+                other.clone(),
+                ta.clone(),
+                tb.clone(),
+                tc.clone(),
+                power(&ta, &other),
+                power(&tb, &out),
+                power(&tc, &other),
+            ],
+            events: Vec::new(),
+            stats: RunStats::default(),
+            layout: Layout {
+                output_speed: 1,
+                member_speeds: vec![("out".into(), 1), ("other".into(), 2)],
+                gear_sets: vec![GearSetColumns {
+                    name: "S".into(),
+                    powers: [6, 7, 8],
+                    torques: [3, 4, 5],
+                }],
+                ..Layout::default()
+            },
+        }
+    }
+
+    #[test]
+    fn output_power_is_that_of_the_ports_on_the_output_member() {
+        let r = one_set();
+        let src = Source::new(&r).unwrap();
+        let w_out = src.output_speed().unwrap();
+        let p = output_power(&src, &w_out)
+            .unwrap()
+            .expect("a port on the output");
+        for (k, p) in p.iter().enumerate() {
+            let expected = r.data[7][k] * 1e-3;
+            assert!(
+                (p - expected).abs() <= 1e-9 * expected.abs(),
+                "{p} vs {expected}"
+            );
+        }
+        let members = src.member_speeds().unwrap();
+        let on = port_members(&src, &r.layout.gear_sets[0], &members).unwrap();
+        assert_eq!(on, [Some("other"), Some("out"), Some("other")]);
     }
 
     #[test]

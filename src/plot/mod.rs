@@ -22,7 +22,7 @@
 //! | `take-off` | `take-off` | paper Fig. 2, for the element that engages (the first `lock` event's element, else the one whose pressure rises most): (a) its pressure, (b) its friction coefficient, (c) its friction torque, (d) input speed, output speed × the ratio of the gear the run ends in (`uG` from [`Layout::gear_ratios`](crate::sim::Layout::gear_ratios), else the gear within 2 % of the measured ω_in/ω_out at the end, else that measured ratio), and the speeds of the element's two sides (a brake: its rotating part and the housing side, 0) |
 //! | `shift-A-B` (`shift-4-5`) | `shift-A-B` | paper Fig. 3: vehicle velocity (if the load is a vehicle); input and output speeds; input power (engine torque × ω_in, if there is an engine) and output power (what the gear-set ports on the output member deliver to it); the pressures of the off-going and on-coming elements (whose commanded pressure falls or rises); the powers at the sun, carrier and ring of every gear set |
 //! | `full-throttle` | `full-throttle` | (a) engine (input) speed, (b) gear, (c) vehicle velocity — the output speed if the load is not a vehicle |
-//! | anything else | the scenario's name (made file-safe) | input and output speeds; gear; vehicle velocity (only if the load is a vehicle); for each group of at most four shift elements: commanded (pale) and actual pressures, slip, friction coefficient, friction torque; for each gear set: the powers at its sun, carrier and ring. At most eight panels make one figure; a model with more gets three: `<stem>` (speeds, gear, velocity), `<stem>-elements`, `<stem>-gearsets` |
+//! | anything else | the scenario's name (made file-safe) | input and output speeds; gear (if the run has a gear: a `gear` column not all NaN, or `gear` events); vehicle velocity (only if the load is a vehicle); for each group of at most four shift elements: commanded (pale) and actual pressures, slip, friction coefficient, friction torque; for each gear set: the powers at its sun, carrier and ring. At most eight panels make one figure; a model with more gets three: `<stem>` (speeds, gear, velocity), `<stem>-elements`, `<stem>-gearsets` |
 //!
 //! Every figure is written as `<stem>.png` and `<stem>.svg`; [`figure_panels`]
 //! says which figures and panels a run gets without drawing them.
@@ -214,10 +214,11 @@ fn build(results: &Results) -> Result<Vec<Figure>, Failure> {
 /// quantity would have been drawn in).
 fn generic(src: &Source<'_>, stem: &str) -> Result<Vec<Figure>, Failure> {
     let layout = &src.results.layout;
-    let main = 2 + usize::from(layout.vehicle_velocity.is_some());
+    // The main panels always go to `<stem>.png`.
+    let main = figures::main_panels(src).map_err(at(&format!("{stem}.png")))?;
     let elements = 4 * layout.elements.len().div_ceil(figures::ELEMENTS_PER_PANEL);
     let sets = layout.gear_sets.len();
-    let split = main + elements + sets > figures::PANELS_PER_FIGURE;
+    let split = main.len() + elements + sets > figures::PANELS_PER_FIGURE;
     let file = |suffix: &str| {
         if split {
             format!("{stem}{suffix}.png")
@@ -226,7 +227,7 @@ fn generic(src: &Source<'_>, stem: &str) -> Result<Vec<Figure>, Failure> {
         }
     };
     let parts = figures::GenericParts {
-        main: figures::main_panels(src).map_err(at(&file("")))?,
+        main,
         elements: figures::element_panels(src).map_err(at(&file("-elements")))?,
         gear_sets: figures::gear_set_panels(src).map_err(at(&file("-gearsets")))?,
     };
