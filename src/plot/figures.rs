@@ -860,6 +860,9 @@ pub(super) fn full_throttle(src: &Source<'_>, stem: &str) -> Result<Figure, Stri
 /// of commanded and actual pressure, stay readable in one panel).
 pub(super) const ELEMENTS_PER_PANEL: usize = 4;
 
+/// Panels for each group of elements: pressures, slip, μ, torque.
+pub(super) const PANELS_PER_ELEMENT_GROUP: usize = 4;
+
 /// At most this many panels go into one generic figure; a model with more
 /// gets three figures: `<stem>`, `<stem>-elements`, `<stem>-gearsets`.
 pub(super) const PANELS_PER_FIGURE: usize = 8;

@@ -216,7 +216,8 @@ fn generic(src: &Source<'_>, stem: &str) -> Result<Vec<Figure>, Failure> {
     let layout = &src.results.layout;
     // The main panels always go to `<stem>.png`.
     let main = figures::main_panels(src).map_err(at(&format!("{stem}.png")))?;
-    let elements = 4 * layout.elements.len().div_ceil(figures::ELEMENTS_PER_PANEL);
+    let elements = figures::PANELS_PER_ELEMENT_GROUP
+        * layout.elements.len().div_ceil(figures::ELEMENTS_PER_PANEL);
     let sets = layout.gear_sets.len();
     let split = main.len() + elements + sets > figures::PANELS_PER_FIGURE;
     let file = |suffix: &str| {
