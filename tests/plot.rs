@@ -125,6 +125,8 @@ impl Synth {
             elements.push(ElementColumns {
                 name: e.name.into(),
                 brake: e.from.is_none(),
+                from: e.from.map(|m| (m.to_string(), column_of(m))),
+                to: (e.to.to_string(), column_of(e.to)),
                 command: push(n("command", e.name), "Pa", sample(&e.command)),
                 pressure: push(n("pressure", e.name), "Pa", sample(&e.pressure)),
                 slip: push(n("slip", e.name), "rad/s", slip),
@@ -149,6 +151,7 @@ impl Synth {
                 let port = format!("{set}.{k}");
                 cols.torques[k] = push(n("set torque", &port), "N·m", torque);
                 cols.powers[k] = push(n("set power", &port), "W", power);
+                cols.members[k] = (ports[k].to_string(), column_of(ports[k]));
             }
             gear_sets.push(cols);
         }
@@ -872,8 +875,35 @@ fn a_layout_index_out_of_range_is_an_error_naming_the_file_and_the_quantity() {
     assert_layout_error(&r, "full-throttle.png", &["vehicle velocity"]);
 
     let mut r = rig("coast").build();
-    r.layout.member_speeds[1].1 = 77;
-    assert_layout_error(&r, "coast.png", &["speed of member sun", "column 77"]);
+    r.layout.gear_sets[0].members[0].1 = 77;
+    assert_layout_error(
+        &r,
+        "coast.png",
+        &["speed of the sun of gear set front (sun)", "column 77"],
+    );
+
+    let mut r = rig("coast").build();
+    r.layout.elements[1].to.1 = 78;
+    assert_layout_error(
+        &r,
+        "coast.png",
+        &[
+            "speed of the to side of shift element C2 (sun)",
+            "column 78",
+        ],
+    );
+
+    // A member at the time column: the layout was not filled in.
+    let mut r = rig("take-off").build();
+    r.layout.elements[0].from = Some(("shaft_in".into(), 0));
+    assert_layout_error(
+        &r,
+        "take-off.png",
+        &[
+            "speed of the from side of shift element C1 (shaft_in)",
+            "column 0",
+        ],
+    );
 
     // A split generic figure names the file the quantity belongs to.
     let mut r = full_throttle(true);
@@ -894,6 +924,101 @@ fn a_layout_pointing_at_a_column_of_another_kind_is_an_error() {
             "`omega_in`",
             "expected a pressure",
         ],
+    );
+}
+
+#[test]
+fn a_layout_pointing_a_member_at_a_column_of_another_kind_is_an_error() {
+    // The braked member of the take-off's element at its pressure column.
+    let mut r = take_off();
+    r.layout.elements[0].to.1 = r.layout.elements[0].pressure;
+    assert_layout_error(
+        &r,
+        "take-off.png",
+        &[
+            "speed of the to side of shift element FC1 (b2)",
+            "`p_FC1` in `Pa`",
+            "expected a speed",
+        ],
+    );
+    // A gear set's carrier member at a torque column (N·m).
+    let mut r = shift();
+    r.layout.gear_sets[2].members[1].1 = r.layout.gear_sets[2].torques[1];
+    assert_layout_error(
+        &r,
+        "shift-4-5.png",
+        &[
+            "speed of the carrier of gear set EG3 (b3c4)",
+            "`set torque EG3.1` in `N·m`",
+            "expected a speed",
+        ],
+    );
+    // In a split generic figure, the file the elements are drawn in.
+    let mut r = full_throttle(true);
+    r.scenario = "run".into();
+    r.layout.elements[4].from = Some(("in".into(), r.layout.elements[4].power));
+    assert_layout_error(
+        &r,
+        "run-elements.png",
+        &[
+            "speed of the from side of shift element FC5 (in)",
+            "`P_FC5` in `W`",
+            "expected a speed",
+        ],
+    );
+}
+
+#[test]
+fn a_brake_with_a_from_member_or_a_clutch_without_one_is_an_error() {
+    let mut r = take_off();
+    r.layout.elements[0].from = Some(("in".into(), r.layout.input_speed));
+    assert_layout_error(
+        &r,
+        "take-off.png",
+        &[
+            "from side of shift element FC1",
+            "marks FC1 a brake but names member in there",
+        ],
+    );
+    let mut r = rig("coast").build();
+    r.layout.elements[0].from = None;
+    assert_layout_error(
+        &r,
+        "coast.png",
+        &["from side of shift element C1", "does not mark C1 a brake"],
+    );
+}
+
+/// Members that turn at the same speed all run long (a clutch locked from
+/// the start, a gear set in direct drive) are told apart by the layout.
+#[test]
+fn members_at_equal_speeds_are_named_from_the_layout() {
+    let mut s = rig("take-off");
+    let w_in = |t: f64| rpm(2000.0 + 500.0 * ramp(t, 0.0, 0.4));
+    // C1 locked throughout: its two sides at the same speed.
+    s.members[2].1 = sig(w_in);
+    let f = &figure_panels(&s.build()).unwrap()[0];
+    assert_eq!(
+        f.panels[3].curves[2..],
+        ["C1 side shaft_in", "C1 side drum"]
+    );
+
+    // The front set's carrier (out) and ring (drum) at the same speed.
+    let mut s = rig("shift-1-2");
+    let w_out = move |t: f64| w_in(t) / 3.0 * ramp(t, 0.0, 0.8);
+    s.members[2].1 = sig(w_out);
+    let f = &figure_panels(&s.build()).unwrap()[0];
+    assert_eq!(
+        panel(f, "front").curves,
+        ["sun (sun)", "carrier (out)", "ring (drum)"]
+    );
+    assert_eq!(
+        panel(f, "rear").curves,
+        ["sun (sun)", "carrier (drum)", "ring (out)"]
+    );
+    assert_eq!(
+        panel(f, "Input and output power").curves,
+        ["output (gear sets → out)"]
     );
 }
 

@@ -2,7 +2,7 @@
 //! alone: no column is looked up by name, so the same code draws any
 //! gearbox. Everything here is computed before any file is written.
 
-use crate::sim::{ElementColumns, Results};
+use crate::sim::{ElementColumns, GearSetColumns, Results};
 use std::f64::consts::PI;
 
 /// A figure: panels in a grid, row by row.
@@ -227,17 +227,58 @@ impl<'a> Source<'a> {
         )
     }
 
-    /// Every member's speed, rpm, for finding which member a quantity
-    /// belongs to.
-    fn member_speeds(&self) -> Result<Vec<(&'a str, Vec<f64>)>, String> {
-        self.layout()
-            .member_speeds
-            .iter()
-            .map(|(name, index)| {
-                let what = format!("the speed of member {name}");
-                Ok((name.as_str(), self.get(&what, *index, Quantity::Speed)?))
-            })
-            .collect()
+    /// The speed of a member the layout names for an element's side or a
+    /// gear-set port (`role`), rpm.
+    fn member_speed(&self, role: &str, member: &(String, usize)) -> Result<Vec<f64>, String> {
+        let (name, index) = member;
+        self.get(
+            &with_member(&format!("the speed of {role}"), name),
+            *index,
+            Quantity::Speed,
+        )
+    }
+
+    /// The speeds of a shift element's two sides, rpm, from the members the
+    /// layout names: `from` (`None`: the housing, which only a brake has)
+    /// and `to`. A layout whose `from` side disagrees with its brake flag
+    /// is an error: it describes the element two ways, and the figures
+    /// would draw one of them wrongly (a still housing side and the brake
+    /// sign convention for what turns on both sides, or the reverse).
+    fn sides(&self, e: &ElementColumns) -> Result<(Option<Vec<f64>>, Vec<f64>), String> {
+        let role = |side: &str| format!("the {side} side of shift element {}", e.name);
+        match (&e.from, e.brake) {
+            (Some((m, _)), true) => {
+                return Err(format!(
+                    "{}: the layout marks {} a brake but names member {m} there (a brake's from side is the housing)",
+                    role("from"),
+                    e.name
+                ));
+            }
+            (None, false) => {
+                return Err(format!(
+                    "{}: the layout names no member (the housing) but does not mark {} a brake",
+                    role("from"),
+                    e.name
+                ));
+            }
+            _ => {}
+        }
+        let from = e
+            .from
+            .as_ref()
+            .map(|m| self.member_speed(&role("from"), m))
+            .transpose()?;
+        let to = self.member_speed(&role("to"), &e.to)?;
+        Ok((from, to))
+    }
+
+    /// Checks the members the layout puts on the sun, carrier and ring of
+    /// `set` (their speed columns), and returns their names.
+    fn port_members<'s>(&self, set: &'s GearSetColumns) -> Result<[&'s str; 3], String> {
+        for (port, member) in PORTS.iter().zip(&set.members) {
+            self.member_speed(&format!("the {port} of gear set {}", set.name), member)?;
+        }
+        Ok(set.members.each_ref().map(|(name, _)| name.as_str()))
     }
 
     fn element(
@@ -299,52 +340,6 @@ fn element_label(e: &ElementColumns) -> String {
     } else {
         e.name.clone()
     }
-}
-
-/// Agreement of two speed series (rpm) for telling which member a slip or
-/// a port belongs to: the samples agree to 1e-6 of the larger magnitude
-/// (both are computed from the same state at each sample, so they agree
-/// to rounding when they are the same quantity).
-fn same_speed(a: &[f64], b: &[f64]) -> bool {
-    let scale = a
-        .iter()
-        .chain(b)
-        .filter(|v| v.is_finite())
-        .fold(1.0_f64, |m, v| m.max(v.abs()));
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(x, y)| x.is_finite() && y.is_finite() && (x - y).abs() <= 1e-6 * scale)
-}
-
-/// The member whose speed is `speed`, if exactly one is (two members at the
-/// same speed all run long cannot be told apart, and a guess would label
-/// the curve wrongly).
-fn member_with_speed<'m>(speed: &[f64], members: &'m [(&'m str, Vec<f64>)]) -> Option<&'m str> {
-    let mut found = members.iter().filter(|(_, w)| same_speed(speed, w));
-    let first = found.next()?;
-    found.next().is_none().then_some(first.0)
-}
-
-/// The members (from, to) of a clutch whose slip is ω_from − ω_to, if
-/// exactly one pair fits.
-fn clutch_sides<'m>(
-    slip: &[f64],
-    members: &'m [(&'m str, Vec<f64>)],
-) -> Option<(&'m str, &'m str)> {
-    let mut found = Vec::new();
-    for (a, wa) in members {
-        for (b, wb) in members {
-            if a == b {
-                continue;
-            }
-            let d: Vec<f64> = wa.iter().zip(wb).map(|(x, y)| x - y).collect();
-            if same_speed(slip, &d) {
-                found.push((*a, *b));
-            }
-        }
-    }
-    (found.len() == 1).then(|| found[0])
 }
 
 // ---------------------------------------------------------------------------
@@ -542,32 +537,24 @@ pub(super) fn take_off(src: &Source<'_>, stem: &str) -> Result<Figure, String> {
         Some(g) => format!("output × u{g} (u{g} = {u:.3})"),
         None => format!("output × ω_in/ω_out at the end ({u:.3})"),
     };
-    let slip = src.element(el, "slip", el.slip, Quantity::Speed)?;
-    let members = src.member_speeds()?;
     let name = &el.name;
     let mut speeds = vec![
         src.curve_of("input", w_in),
         src.curve_of(&output_label, w_out.iter().map(|w| w * u).collect()),
     ];
-    if el.brake {
-        // slip = 0 − ω: the braked member turns at −slip.
-        let turning: Vec<f64> = slip.iter().map(|s| -s).collect();
-        let label = match member_with_speed(&turning, &members) {
-            Some(m) => format!("{name} rotating part ({m})"),
-            None => format!("{name} rotating part"),
-        };
-        speeds.push(src.curve_of(&label, turning));
-        speeds.push(src.curve_of(&format!("{name} housing side"), vec![0.0; w_out.len()]));
-    } else if let Some((from, to)) = clutch_sides(&slip, &members) {
-        for side in [from, to] {
-            let w = members
-                .iter()
-                .find(|(m, _)| *m == side)
-                .map(|(_, w)| w.clone());
-            speeds.push(src.curve_of(&format!("{name} side {side}"), w.unwrap_or_default()));
+    let (from, to) = src.sides(el)?;
+    let to_member = &el.to.0;
+    match (&el.from, from) {
+        (Some((from_member, _)), Some(from)) => {
+            speeds.push(src.curve_of(&format!("{name} side {from_member}"), from));
+            speeds.push(src.curve_of(&format!("{name} side {to_member}"), to));
         }
-    } else {
-        speeds.push(src.curve_of(&format!("{name} slip (sides not identified)"), slip));
+        // A brake: its rotating (`to`) part and the housing, still.
+        _ => {
+            let rotating = with_member(&format!("{name} rotating part"), to_member);
+            speeds.push(src.curve_of(&rotating, to));
+            speeds.push(src.curve_of(&format!("{name} housing side"), vec![0.0; w_out.len()]));
+        }
     }
     let title = match &gear {
         Some(g) => format!(
@@ -650,33 +637,32 @@ fn shifting_elements<'a>(
     Ok(off)
 }
 
-/// Power delivered to the output member by the gear-set ports on it: the
-/// ports whose power is their torque × the output speed (the layout does
-/// not say which member a port is on; P = T·ω at every sample does).
-fn output_power(src: &Source<'_>, w_out_rpm: &[f64]) -> Result<Option<Vec<f64>>, String> {
-    let w_out: Vec<f64> = w_out_rpm.iter().map(|w| w * 2.0 * PI / 60.0).collect();
+/// Power delivered to the output member by the gear-set ports on it (the
+/// ports the layout puts on the output member: by name, or by speed column
+/// if the layout names no output member); `None` if no port is on it.
+fn output_power(src: &Source<'_>) -> Result<Option<Vec<f64>>, String> {
+    let l = src.layout();
+    let on_output = |(name, index): &(String, usize)| {
+        if l.output_member.is_empty() {
+            *index == l.output_speed
+        } else {
+            *name == l.output_member
+        }
+    };
     let mut total: Option<Vec<f64>> = None;
-    for set in &src.layout().gear_sets {
+    for set in &l.gear_sets {
+        src.port_members(set)?;
         for (k, port) in PORTS.iter().enumerate() {
+            if !on_output(&set.members[k]) {
+                continue;
+            }
             let p = src.get(
                 &format!("the {port} power of gear set {}", set.name),
                 set.powers[k],
                 Quantity::Power,
             )?;
-            let torque = src.get(
-                &format!("the {port} torque of gear set {}", set.name),
-                set.torques[k],
-                Quantity::Plain,
-            )?;
-            let t_w: Vec<f64> = torque
-                .iter()
-                .zip(&w_out)
-                .map(|(t, w)| t * w * 1e-3)
-                .collect();
-            if same_speed(&p, &t_w) && p.iter().any(|v| *v != 0.0) {
-                let sum = total.get_or_insert_with(|| vec![0.0; p.len()]);
-                sum.iter_mut().zip(&p).for_each(|(s, v)| *s += v);
-            }
+            let sum = total.get_or_insert_with(|| vec![0.0; p.len()]);
+            sum.iter_mut().zip(&p).for_each(|(s, v)| *s += v);
         }
     }
     Ok(total)
@@ -684,62 +670,16 @@ fn output_power(src: &Source<'_>, w_out_rpm: &[f64]) -> Result<Option<Vec<f64>>,
 
 const PORTS: [&str; 3] = ["sun", "carrier", "ring"];
 
-/// The member each port of a gear set is on, where the samples tell
-/// (P = T·ω_member at every sample, one member only).
-fn port_members<'m>(
-    src: &Source<'_>,
-    set: &crate::sim::GearSetColumns,
-    members: &'m [(&'m str, Vec<f64>)],
-) -> Result<[Option<&'m str>; 3], String> {
-    let mut out = [None; 3];
-    for (k, port) in PORTS.iter().enumerate() {
-        let p = src.get(
-            &format!("the {port} power of gear set {}", set.name),
-            set.powers[k],
-            Quantity::Power,
-        )?;
-        let torque = src.get(
-            &format!("the {port} torque of gear set {}", set.name),
-            set.torques[k],
-            Quantity::Plain,
-        )?;
-        if p.iter().all(|v| *v == 0.0) {
-            continue;
-        }
-        let fits: Vec<&str> = members
-            .iter()
-            .filter(|(_, w)| {
-                let t_w: Vec<f64> = torque
-                    .iter()
-                    .zip(w)
-                    .map(|(t, w)| t * w * 2.0 * PI / 60.0 * 1e-3)
-                    .collect();
-                same_speed(&p, &t_w)
-            })
-            .map(|(m, _)| *m)
-            .collect();
-        if fits.len() == 1 {
-            out[k] = Some(fits[0]);
-        }
-    }
-    Ok(out)
-}
-
 /// One panel per gear set: the powers delivered to its sun, carrier and
-/// ring (paper Fig. 3 e–h).
+/// ring (paper Fig. 3 e–h), each labelled with the member it is on.
 pub(super) fn gear_set_panels(src: &Source<'_>) -> Result<Vec<Panel>, String> {
-    let members = src.member_speeds()?;
     let mut panels = Vec::new();
     for set in &src.layout().gear_sets {
-        let on = port_members(src, set, &members)?;
+        let on = src.port_members(set)?;
         let mut curves = Vec::with_capacity(3);
         for (k, port) in PORTS.iter().enumerate() {
-            let label = match on[k] {
-                Some(m) => format!("{port} ({m})"),
-                None => port.to_string(),
-            };
             curves.push(src.curve(
-                &label,
+                &with_member(port, on[k]),
                 &format!("the {port} power of gear set {}", set.name),
                 set.powers[k],
                 Quantity::Power,
@@ -773,7 +713,6 @@ pub(super) fn shift(
     }
     panels.push(speeds_panel(src)?);
     let w_in = src.input_speed()?;
-    let w_out = src.output_speed()?;
     let mut power = Vec::new();
     if let Some(i) = l.engine_torque {
         let torque = src.get("the engine torque", i, Quantity::Plain)?;
@@ -784,7 +723,7 @@ pub(super) fn shift(
             .collect();
         power.push(src.curve_of("input (engine)", p));
     }
-    if let Some(p) = output_power(src, &w_out)? {
+    if let Some(p) = output_power(src)? {
         power.push(src.curve_of(&format!("output (gear sets → {})", l.output_member), p));
     }
     if !power.is_empty() {
@@ -883,6 +822,9 @@ pub(super) fn element_panels(src: &Source<'_>) -> Result<Vec<Panel>, String> {
         let mut pressures = Vec::new();
         let (mut slips, mut mus, mut torques) = (Vec::new(), Vec::new(), Vec::new());
         for (i, el) in group.iter().enumerate() {
+            // The slip shown is ω_from − ω_to: a layout whose sides are
+            // broken describes it wrongly.
+            src.sides(el)?;
             let label = element_label(el);
             let mut command = src.curve_of(
                 &format!("{} commanded", el.name),
@@ -1018,31 +960,24 @@ mod tests {
         assert_eq!(ordinal("R"), "reverse");
     }
 
-    #[test]
-    fn a_member_is_named_only_if_exactly_one_fits() {
-        let members = [
-            ("a", vec![1.0, 2.0]),
-            ("b", vec![1.0, 2.0]),
-            ("c", vec![3.0, 0.0]),
-        ];
-        assert_eq!(member_with_speed(&[3.0, 0.0], &members), Some("c"));
-        assert_eq!(member_with_speed(&[1.0, 2.0], &members), None);
-        assert_eq!(member_with_speed(&[5.0, 5.0], &members), None);
-        assert_eq!(clutch_sides(&[-2.0, 2.0], &members[1..]), Some(("b", "c")));
-    }
-
     /// Results of one gear set whose carrier is on the output member and
-    /// whose sun and ring are on another member.
+    /// whose sun and ring are on two members turning at exactly the output
+    /// speed all run long (`twin`) and at another (`other`): only the
+    /// layout can tell the ports on `twin` from those on the output.
     fn one_set() -> Results {
-        use crate::sim::{Column, GearSetColumns, Layout, RunStats};
+        use crate::sim::{Column, Layout, RunStats};
         let t: Vec<f64> = (0..50).map(|k| 0.01 * k as f64).collect();
         let out: Vec<f64> = t.iter().map(|t| 100.0 + 50.0 * t).collect();
         let other: Vec<f64> = t.iter().map(|t| 300.0 - 20.0 * t).collect();
         let torque = |a: f64| t.iter().map(|t| a * (1.0 + t)).collect::<Vec<f64>>();
         let (ta, tb, tc) = (torque(40.0), torque(-130.0), torque(90.0));
         let power = |tq: &[f64], w: &[f64]| tq.iter().zip(w).map(|(a, b)| a * b).collect();
-        let names = ["t", "w_out", "w_other", "Ta", "Tb", "Tc", "Pa", "Pb", "Pc"];
-        let units = ["s", "rad/s", "rad/s", "N·m", "N·m", "N·m", "W", "W", "W"];
+        let names = [
+            "t", "w_out", "w_other", "w_twin", "Ta", "Tb", "Tc", "Pa", "Pb", "Pc",
+        ];
+        let units = [
+            "s", "rad/s", "rad/s", "rad/s", "N·m", "N·m", "N·m", "W", "W", "W",
+        ];
         Results {
             scenario: "s".into(),
             model: "m".into(),
@@ -1058,10 +993,11 @@ mod tests {
                 t.clone(),
                 out.clone(),
                 other.clone(),
+                out.clone(),
                 ta.clone(),
                 tb.clone(),
                 tc.clone(),
-                power(&ta, &other),
+                power(&ta, &out),
                 power(&tb, &out),
                 power(&tc, &other),
             ],
@@ -1069,11 +1005,13 @@ mod tests {
             stats: RunStats::default(),
             layout: Layout {
                 output_speed: 1,
-                member_speeds: vec![("out".into(), 1), ("other".into(), 2)],
+                output_member: "out".into(),
+                member_speeds: vec![("out".into(), 1), ("other".into(), 2), ("twin".into(), 3)],
                 gear_sets: vec![GearSetColumns {
                     name: "S".into(),
-                    powers: [6, 7, 8],
-                    torques: [3, 4, 5],
+                    powers: [7, 8, 9],
+                    torques: [4, 5, 6],
+                    members: [("twin".into(), 3), ("out".into(), 1), ("other".into(), 2)],
                 }],
                 ..Layout::default()
             },
@@ -1081,23 +1019,52 @@ mod tests {
     }
 
     #[test]
-    fn output_power_is_that_of_the_ports_on_the_output_member() {
+    fn output_power_is_that_of_the_ports_the_layout_puts_on_the_output_member() {
         let r = one_set();
         let src = Source::new(&r).unwrap();
-        let w_out = src.output_speed().unwrap();
-        let p = output_power(&src, &w_out)
-            .unwrap()
-            .expect("a port on the output");
+        let p = output_power(&src).unwrap().expect("a port on the output");
+        // The carrier's power alone: the sun on `twin` turns at the output
+        // speed too (P = T·ω_out holds for it) but is not on the output.
         for (k, p) in p.iter().enumerate() {
-            let expected = r.data[7][k] * 1e-3;
+            let expected = -130.0 * (1.0 + r.data[0][k]) * r.data[1][k] * 1e-3;
             assert!(
                 (p - expected).abs() <= 1e-9 * expected.abs(),
                 "{p} vs {expected}"
             );
         }
-        let members = src.member_speeds().unwrap();
-        let on = port_members(&src, &r.layout.gear_sets[0], &members).unwrap();
-        assert_eq!(on, [Some("other"), Some("out"), Some("other")]);
+        let panels = gear_set_panels(&src).unwrap();
+        let labels: Vec<&str> = panels[0].curves.iter().map(|c| c.label.as_str()).collect();
+        assert_eq!(labels, ["sun (twin)", "carrier (out)", "ring (other)"]);
+    }
+
+    #[test]
+    fn without_an_output_member_name_the_ports_on_the_output_speed_column_count() {
+        let mut r = one_set();
+        r.layout.output_member.clear();
+        let src = Source::new(&r).unwrap();
+        let p = output_power(&src).unwrap().expect("a port on the output");
+        let expected = -130.0 * r.data[1][0] * 1e-3;
+        assert!((p[0] - expected).abs() <= 1e-9 * expected.abs());
+        // No port on the output member: no output power.
+        let mut r = one_set();
+        r.layout.gear_sets[0].members[1] = ("other".into(), 2);
+        let src = Source::new(&r).unwrap();
+        assert!(output_power(&src).unwrap().is_none());
+    }
+
+    #[test]
+    fn a_port_member_at_a_column_of_another_kind_is_an_error() {
+        let mut r = one_set();
+        r.layout.gear_sets[0].members[2].1 = 5;
+        let src = Source::new(&r).unwrap();
+        let err = output_power(&src).unwrap_err();
+        assert!(
+            err.contains("the speed of the ring of gear set S (other)"),
+            "{err}"
+        );
+        assert!(err.contains("`Tb`"), "{err}");
+        assert!(err.contains("expected a speed"), "{err}");
+        assert_eq!(gear_set_panels(&src).err(), Some(err));
     }
 
     #[test]

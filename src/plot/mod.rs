@@ -6,12 +6,17 @@
 //! Every figure reads its columns through [`Results::layout`] (the
 //! [`Layout`](crate::sim::Layout) the simulator builds from the model's
 //! description), never by a column's name, so the same code plots every
-//! model. What the layout does not say, the samples do: the member a
-//! brake's slip belongs to (the member speed equal to −slip), a clutch's
-//! two sides (the pair of members whose speed difference is the slip) and
-//! the member each gear-set port is on (power = torque × that member's
-//! speed) are found by comparing samples, and a curve is only labelled
-//! with a member when exactly one member fits.
+//! model. The members too come from the layout, not from the samples: a
+//! shift element's two sides ([`ElementColumns::from`], `None` for a
+//! brake's housing, and [`ElementColumns::to`]) and the member on each
+//! gear-set port ([`GearSetColumns::members`]), each with its speed
+//! column. So two members that turn at the same speed (both sides of a
+//! locked clutch, two ports of a gear set in direct drive) are still told
+//! apart, and every gear-set curve names its member (`carrier (b3c4)`).
+//!
+//! [`ElementColumns::from`]: crate::sim::ElementColumns::from
+//! [`ElementColumns::to`]: crate::sim::ElementColumns::to
+//! [`GearSetColumns::members`]: crate::sim::GearSetColumns::members
 //!
 //! [`scenario_figures`] picks the figures by the scenario's name (the
 //! letters of the panels are given in order, so a panel that does not
@@ -19,10 +24,10 @@
 //!
 //! | scenario | files | panels |
 //! |---|---|---|
-//! | `take-off` | `take-off` | paper Fig. 2, for the element that engages (the first `lock` event's element, else the one whose pressure rises most): (a) its pressure, (b) its friction coefficient, (c) its friction torque, (d) input speed, output speed × the ratio of the gear the run ends in (`uG` from [`Layout::gear_ratios`](crate::sim::Layout::gear_ratios), else the gear within 2 % of the measured ω_in/ω_out at the end, else that measured ratio), and the speeds of the element's two sides (a brake: its rotating part and the housing side, 0) |
-//! | `shift-A-B` (`shift-4-5`) | `shift-A-B` | paper Fig. 3: vehicle velocity (if the load is a vehicle); input and output speeds; input power (engine torque × ω_in, if there is an engine) and output power (what the gear-set ports on the output member deliver to it); the pressures of the off-going and on-coming elements (whose commanded pressure falls or rises); the powers at the sun, carrier and ring of every gear set |
+//! | `take-off` | `take-off` | paper Fig. 2, for the element that engages (the first `lock` event's element, else the one whose pressure rises most): (a) its pressure, (b) its friction coefficient, (c) its friction torque, (d) input speed, output speed × the ratio of the gear the run ends in (`uG` from [`Layout::gear_ratios`](crate::sim::Layout::gear_ratios), else the gear within 2 % of the measured ω_in/ω_out at the end, else that measured ratio), and the speeds of the element's two members from the layout (a brake: its rotating `to` member and the housing side, 0) |
+//! | `shift-A-B` (`shift-4-5`) | `shift-A-B` | paper Fig. 3: vehicle velocity (if the load is a vehicle); input and output speeds; input power (engine torque × ω_in, if there is an engine) and output power (what the gear-set ports the layout puts on the output member deliver to it); the pressures of the off-going and on-coming elements (whose commanded pressure falls or rises); the powers at the sun, carrier and ring of every gear set |
 //! | `full-throttle` | `full-throttle` | (a) engine (input) speed, (b) gear, (c) vehicle velocity — the output speed if the load is not a vehicle |
-//! | anything else | the scenario's name (made file-safe) | input and output speeds; gear (if the run has a gear: a `gear` column not all NaN, or `gear` events); vehicle velocity (only if the load is a vehicle); for each group of at most four shift elements: commanded (pale) and actual pressures, slip, friction coefficient, friction torque; for each gear set: the powers at its sun, carrier and ring. At most eight panels make one figure; a model with more gets three: `<stem>` (speeds, gear, velocity), `<stem>-elements`, `<stem>-gearsets` |
+//! | anything else | the scenario's name (made file-safe) | input and output speeds; gear (if the run has a gear: a `gear` column not all NaN, or `gear` events); vehicle velocity (only if the load is a vehicle); for each group of at most four shift elements: commanded (pale) and actual pressures, slip, friction coefficient, friction torque; for each gear set: the powers at its sun, carrier and ring, each named by its member. At most eight panels make one figure; a model with more gets three: `<stem>` (speeds, gear, velocity), `<stem>-elements`, `<stem>-gearsets` |
 //!
 //! Every figure is written as `<stem>.png` and `<stem>.svg`; [`figure_panels`]
 //! says which figures and panels a run gets without drawing them.
@@ -43,10 +48,13 @@
 //! to `bar`, `rpm`, `km/h`, `kW`; a column already in the display unit is
 //! used as it is. A layout that points at column 0 (the time), past the
 //! last column, or at a column whose unit is not that of the quantity (a
-//! speed column for a pressure), or that lacks what a figure needs (no
-//! shift element for the take-off, no gear set for a shift), is an error
-//! naming the figure file and the quantity — found before any file is
-//! written.
+//! speed column for a pressure, a torque column for a member's speed),
+//! that gives a brake a `from` member or a clutch none, or that lacks what
+//! a figure needs (no shift element for the take-off, no gear set for a
+//! shift), is an error naming the figure file and the quantity — found
+//! before any file is written. The member columns are checked for every
+//! element and gear set a figure shows (the take-off: the engaging
+//! element; a shift: the gear sets; the generic figures: all of them).
 //!
 //! # Fonts
 //!
