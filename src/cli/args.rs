@@ -44,6 +44,8 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Power flow of one gear: branches, splits, merges and circulation loops (Fig. 4)
     Powerflow(PowerflowArgs),
+    /// Export a model as an FMI 2.0 FMU (Model Exchange and/or Co-Simulation)
+    Fmu(crate::cli::commands::fmu::FmuArgs),
 }
 
 /// `orrery equations`.

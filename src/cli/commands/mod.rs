@@ -2,6 +2,7 @@
 
 mod check;
 mod equations;
+pub mod fmu;
 mod powerflow;
 mod ratios;
 mod simulate;
@@ -21,6 +22,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
         Command::Check(a) => check::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Powerflow(a) => powerflow::run(&a),
+        Command::Fmu(a) => fmu::run(&a),
     }
 }
 
