@@ -10,8 +10,8 @@
 //! * turns every array argument into a slice only after checking it for
 //!   null (when its length is not zero) and alignment;
 //! * reports every failure through the host's logger (category
-//!   `logStatusError`, the message passed as a `%s` argument so no `%` in it
-//!   is read as a format directive) and returns fmi2Error or fmi2Fatal.
+//!   `logStatusError`, the message as the format with every `%` doubled)
+//!   and returns fmi2Error or fmi2Fatal.
 //!
 //! The FMI semantics live in the safe [`Instance`]; this module only
 //! converts between C and Rust.
@@ -108,7 +108,7 @@ fn cstring(s: &str) -> CString {
     CString::new(s.replace('\0', " ")).unwrap_or_default()
 }
 
-/// Calls the host's logger with `message` as the `%s` argument.
+/// Calls the host's logger with `message`.
 fn log_to(
     logger: Option<Logger>,
     env: *mut c_void,
@@ -119,18 +119,21 @@ fn log_to(
 ) {
     if let Some(logger) = logger {
         let category = cstring(category);
-        let message = cstring(message);
+        // The message is the format, with every `%` doubled: a printf-style
+        // host prints it as is, and a host that does not format (FMPy's
+        // logger without its C proxy) still gets the text.
+        let message = cstring(&message.replace('%', "%%"));
         // SAFETY: `logger` is the host's fmi2CallbackLogger, called as the
         // FMI standard defines it: the environment pointer the host gave
-        // us, valid NUL-terminated strings that outlive the call, and a
-        // "%s" format whose one vararg is a C string.
+        // us and valid NUL-terminated strings that outlive the call; the
+        // format has no conversion (every `%` is escaped), so no vararg is
+        // read.
         unsafe {
             logger(
                 env,
                 name.as_ptr(),
                 status,
                 category.as_ptr(),
-                c"%s".as_ptr(),
                 message.as_ptr(),
             );
         }

@@ -497,10 +497,7 @@ impl Instance {
         for (v, value) in changes {
             match v {
                 Var::State(i) => self.x[i] = value,
-                Var::Input(k) => {
-                    self.u[k] = value;
-                    self.du[k] = 0.0;
-                }
+                Var::Input(k) => self.u[k] = value,
                 Var::Param(p) => self.apply_param(p, value),
                 Var::Derivative(_) | Var::Output(_) => {}
             }
@@ -520,8 +517,12 @@ impl Instance {
         }
     }
 
-    /// `fmi2SetRealInputDerivatives` (CS): first derivatives of inputs,
-    /// used until the input is set again.
+    /// `fmi2SetRealInputDerivatives` (CS): first derivatives of inputs for
+    /// the next communication step only: that `fmi2DoStep` integrates with
+    /// u(τ) = u(tc) + u̇·(τ − tc) and ends with the inputs at u(tc + h) and
+    /// their rates back to 0 (held), so a host that stops sending rates
+    /// gets held inputs, not an extrapolation. Setting an input's value
+    /// (before or after its rate) keeps the rate.
     pub fn set_real_input_derivatives(
         &mut self,
         vrs: &[u32],
@@ -530,7 +531,10 @@ impl Instance {
     ) -> FmiResult<()> {
         const F: &str = "fmi2SetRealInputDerivatives";
         self.expect_kind(F, Kind::CoSimulation)?;
-        self.expect(F, &[Phase::Initialization, Phase::StepComplete])?;
+        self.expect(
+            F,
+            &[Phase::Instantiated, Phase::Initialization, Phase::StepComplete],
+        )?;
         let mut changes = Vec::new();
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
             let v = self.var(F, vr)?;
@@ -830,8 +834,9 @@ impl Instance {
             Ok(_) => {
                 self.x = x;
                 // Inputs follow their rates to the new communication point.
-                for (u, du) in self.u.iter_mut().zip(&self.du) {
-                    *u += du * h;
+                for (u, du) in self.u.iter_mut().zip(self.du.iter_mut()) {
+                    *u += *du * h;
+                    *du = 0.0;
                 }
                 self.t = tc + h;
                 self.h_next = integ.next_step_size();
