@@ -19,7 +19,10 @@ use std::path::{Path, PathBuf};
 fn library() -> PathBuf {
     let bin = Path::new(env!("CARGO_BIN_EXE_orrery"));
     let dir = bin.parent().expect("the binary has a directory");
-    for p in [dir.join("liborrery_fmu.so"), dir.join("deps/liborrery_fmu.so")] {
+    for p in [
+        dir.join("liborrery_fmu.so"),
+        dir.join("deps/liborrery_fmu.so"),
+    ] {
         if p.is_file() {
             return p;
         }
@@ -108,15 +111,24 @@ fn the_archive_holds_description_binary_declaration_and_documentation() {
     );
     let lib = std::fs::read(library()).unwrap();
     assert!(entry(&files, "binaries/linux64/NineSpeed.so") == lib.as_slice());
-    assert_eq!(entry(&files, "resources/model.gear"), NINE_SPEED_SOURCE.as_bytes());
+    assert_eq!(
+        entry(&files, "resources/model.gear"),
+        NINE_SPEED_SOURCE.as_bytes()
+    );
     let listing = orrery::compiler::compile_str(NINE_SPEED_SOURCE)
         .unwrap()
         .listing();
-    assert_eq!(entry(&files, "documentation/listing.txt"), listing.as_bytes());
+    assert_eq!(
+        entry(&files, "documentation/listing.txt"),
+        listing.as_bytes()
+    );
     let html = String::from_utf8(entry(&files, "documentation/index.html").to_vec()).unwrap();
     assert!(html.contains("whole vehicle driveline driven by the throttle"));
     let xml = String::from_utf8(entry(&files, "modelDescription.xml").to_vec()).unwrap();
-    assert!(xml.contains(&format!(r#"guid="{}""#, orrery_fmu::guid(NINE_SPEED_SOURCE))));
+    assert!(xml.contains(&format!(
+        r#"guid="{}""#,
+        orrery_fmu::guid(NINE_SPEED_SOURCE)
+    )));
     assert!(xml.contains(r#"<ModelExchange modelIdentifier="NineSpeed""#));
     assert!(xml.contains(r#"<CoSimulation modelIdentifier="NineSpeed""#));
     let d = &nine_speed::DESCRIPTION;
@@ -129,7 +141,10 @@ fn the_archive_holds_description_binary_declaration_and_documentation() {
     for (i, s) in d.states.iter().enumerate() {
         let der = format!(r#"name="der({})""#, s.name);
         let line = xml.lines().find(|l| l.contains(&der)).expect("der(x)");
-        assert!(line.contains(&format!(r#"derivative="{}""#, i + 1)), "{line}");
+        assert!(
+            line.contains(&format!(r#"derivative="{}""#, i + 1)),
+            "{line}"
+        );
     }
     assert_eq!(xml.matches(" nominal=\"").count(), d.states.len());
 }
@@ -152,7 +167,11 @@ fn derivative_dependencies_are_the_generated_jacobian_pattern_and_the_input_sens
         let derivatives = unknowns(&xml, "Derivatives");
         assert_eq!(derivatives.len(), n as usize);
         for (row, (index, deps)) in derivatives.into_iter().enumerate() {
-            assert_eq!(index, n + row as u32 + 1, "der(x_{row}) is variable n + i + 1");
+            assert_eq!(
+                index,
+                n + row as u32 + 1,
+                "der(x_{row}) is variable n + i + 1"
+            );
             for dep in deps {
                 match dep - 1 {
                     j if j < n => states.insert((row as u32, j)),
@@ -162,7 +181,10 @@ fn derivative_dependencies_are_the_generated_jacobian_pattern_and_the_input_sens
             }
         }
         let pattern: BTreeSet<(u32, u32)> = desc.jacobian_pattern.iter().copied().collect();
-        assert_eq!(states, pattern, "{name}: state dependencies = Jacobian pattern");
+        assert_eq!(
+            states, pattern,
+            "{name}: state dependencies = Jacobian pattern"
+        );
         // ∂f/∂u by central differences of the generated rhs at points with
         // clamp force on (pressures above the kiss point): non-zero exactly
         // on the declared input dependencies.
@@ -320,7 +342,10 @@ fn co_simulation_steps_follow_the_generated_model() {
         .integrate(&mut sys, 0.0, &mut reference, 1e-2, &mut ())
         .unwrap();
     let w = d.state("omega_in").unwrap().index();
-    assert!((reference[w] - 100.0).abs() > 1e-3, "the engine speed moved");
+    assert!(
+        (reference[w] - 100.0).abs() > 1e-3,
+        "the engine speed moved"
+    );
     for i in 0..l.n {
         let nominal = orrery_fmu::structure::nominal(d.states[i].kind);
         assert!(
@@ -354,9 +379,18 @@ fn export_errors_write_nothing() {
         assert!(left.is_empty(), "no temporary file is left: {left:?}");
     };
     let lib_s = lib.to_str().unwrap();
-    fails(&["no-such-model", "--library", lib_s], "unknown model `no-such-model`");
-    fails(&["simpson", "--fmi", "3.0", "--library", lib_s], "only FMI 2.0");
-    fails(&["simpson", "--library", "/nonexistent/lib.so"], "cannot read the FMU library");
+    fails(
+        &["no-such-model", "--library", lib_s],
+        "unknown model `no-such-model`",
+    );
+    fails(
+        &["simpson", "--fmi", "3.0", "--library", lib_s],
+        "only FMI 2.0",
+    );
+    fails(
+        &["simpson", "--library", "/nonexistent/lib.so"],
+        "cannot read the FMU library",
+    );
     let aux = tempfile::tempdir().unwrap();
     let not_elf = aux.path().join("not-elf.so");
     std::fs::write(&not_elf, b"not a library").unwrap();
@@ -367,15 +401,30 @@ fn export_errors_write_nothing() {
     // A model file with an error: its diagnostics, nothing written.
     let bad = aux.path().join("bad.gear");
     std::fs::write(&bad, "pub model X;\nmember a { inertia: }\n").unwrap();
-    fails(&[bad.to_str().unwrap(), "--library", lib_s], "could not compile");
+    fails(
+        &[bad.to_str().unwrap(), "--library", lib_s],
+        "could not compile",
+    );
     // An existing FMU is replaced only by a complete one.
     std::fs::write(&out, b"old").unwrap();
     orrery()
-        .args(["fmu", "simpson", "--fmi", "3.0", "--library", lib_s, "--out"])
+        .args([
+            "fmu",
+            "simpson",
+            "--fmi",
+            "3.0",
+            "--library",
+            lib_s,
+            "--out",
+        ])
         .arg(&out)
         .assert()
         .failure();
     assert_eq!(std::fs::read(&out).unwrap(), b"old");
     export("simpson", "cs", &out);
-    assert!(unzip(&out).iter().any(|(n, _)| n == "binaries/linux64/Simpson.so"));
+    assert!(
+        unzip(&out)
+            .iter()
+            .any(|(n, _)| n == "binaries/linux64/Simpson.so")
+    );
 }

@@ -216,8 +216,12 @@ fn slice<'a, T>(function: &str, what: &str, p: *const T, n: usize) -> FmiResult<
             "{function}: `{what}` is a null or misaligned pointer for {n} elements"
         )));
     }
-    if n.checked_mul(size_of::<T>()).is_none_or(|b| b > isize::MAX as usize) {
-        return Err(FmiError::error(format!("{function}: `{what}`: {n} elements is too many")));
+    if n.checked_mul(size_of::<T>())
+        .is_none_or(|b| b > isize::MAX as usize)
+    {
+        return Err(FmiError::error(format!(
+            "{function}: `{what}`: {n} elements is too many"
+        )));
     }
     // SAFETY: non-null, aligned, and the FMI standard makes the caller
     // pass an array of `n` initialised elements that stays valid and
@@ -235,8 +239,12 @@ fn slice_mut<'a, T>(function: &str, what: &str, p: *mut T, n: usize) -> FmiResul
             "{function}: `{what}` is a null or misaligned pointer for {n} elements"
         )));
     }
-    if n.checked_mul(size_of::<T>()).is_none_or(|b| b > isize::MAX as usize) {
-        return Err(FmiError::error(format!("{function}: `{what}`: {n} elements is too many")));
+    if n.checked_mul(size_of::<T>())
+        .is_none_or(|b| b > isize::MAX as usize)
+    {
+        return Err(FmiError::error(format!(
+            "{function}: `{what}`: {n} elements is too many"
+        )));
     }
     // SAFETY: non-null, aligned, and the FMI standard makes the caller
     // pass a writable array of `n` elements that nothing else accesses
@@ -247,7 +255,9 @@ fn slice_mut<'a, T>(function: &str, what: &str, p: *mut T, n: usize) -> FmiResul
 /// A C string argument, or an error naming it.
 fn c_str<'a>(function: &str, what: &str, p: *const c_char) -> FmiResult<&'a str> {
     if p.is_null() {
-        return Err(FmiError::error(format!("{function}: `{what}` is a null pointer")));
+        return Err(FmiError::error(format!(
+            "{function}: `{what}` is a null pointer"
+        )));
     }
     // SAFETY: non-null; the FMI standard passes NUL-terminated strings
     // valid for the duration of the call.
@@ -341,7 +351,9 @@ fn instantiate(
         t => {
             return Err(fail(
                 cname,
-                format!("{F}: fmuType {t} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"),
+                format!(
+                    "{F}: fmuType {t} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
+                ),
             ));
         }
     };
@@ -358,7 +370,10 @@ fn instantiate(
     let source = std::fs::read_to_string(&path).map_err(|e| {
         fail(
             cname.clone(),
-            format!("{F}: cannot read the model declaration `{}`: {e}", path.display()),
+            format!(
+                "{F}: cannot read the model declaration `{}`: {e}",
+                path.display()
+            ),
         )
     })?;
     let expected = crate::guid(&source);
@@ -372,7 +387,8 @@ fn instantiate(
             ),
         ));
     }
-    let instance = Instance::new(&name_str, kind, &source).map_err(|e| fail(cname.clone(), e.message))?;
+    let instance =
+        Instance::new(&name_str, kind, &source).map_err(|e| fail(cname.clone(), e.message))?;
     Ok(Component {
         instance,
         logger,
@@ -527,7 +543,12 @@ pub extern "C" fn fmi2SetReal(
 
 /// The model has only Real variables: any reference to another type is
 /// unknown.
-fn no_variables_of(function: &str, type_name: &str, vr: *const u32, nvr: usize) -> FmiResult<Fmi2Status> {
+fn no_variables_of(
+    function: &str,
+    type_name: &str,
+    vr: *const u32,
+    nvr: usize,
+) -> FmiResult<Fmi2Status> {
     let vr = slice(function, "vr", vr, nvr)?;
     match vr.first() {
         None => Ok(FMI2_OK),
@@ -539,14 +560,28 @@ fn no_variables_of(function: &str, type_name: &str, vr: *const u32, nvr: usize) 
 
 /// `fmi2GetInteger`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetInteger(c: Fmi2Component, vr: *const u32, nvr: usize, _value: *mut c_int) -> Fmi2Status {
-    with_component(c, "fmi2GetInteger", |_| no_variables_of("fmi2GetInteger", "Integer", vr, nvr))
+pub extern "C" fn fmi2GetInteger(
+    c: Fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    _value: *mut c_int,
+) -> Fmi2Status {
+    with_component(c, "fmi2GetInteger", |_| {
+        no_variables_of("fmi2GetInteger", "Integer", vr, nvr)
+    })
 }
 
 /// `fmi2GetBoolean`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetBoolean(c: Fmi2Component, vr: *const u32, nvr: usize, _value: *mut c_int) -> Fmi2Status {
-    with_component(c, "fmi2GetBoolean", |_| no_variables_of("fmi2GetBoolean", "Boolean", vr, nvr))
+pub extern "C" fn fmi2GetBoolean(
+    c: Fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    _value: *mut c_int,
+) -> Fmi2Status {
+    with_component(c, "fmi2GetBoolean", |_| {
+        no_variables_of("fmi2GetBoolean", "Boolean", vr, nvr)
+    })
 }
 
 /// `fmi2GetString`.
@@ -557,19 +592,35 @@ pub extern "C" fn fmi2GetString(
     nvr: usize,
     _value: *mut *const c_char,
 ) -> Fmi2Status {
-    with_component(c, "fmi2GetString", |_| no_variables_of("fmi2GetString", "String", vr, nvr))
+    with_component(c, "fmi2GetString", |_| {
+        no_variables_of("fmi2GetString", "String", vr, nvr)
+    })
 }
 
 /// `fmi2SetInteger`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetInteger(c: Fmi2Component, vr: *const u32, nvr: usize, _value: *const c_int) -> Fmi2Status {
-    with_component(c, "fmi2SetInteger", |_| no_variables_of("fmi2SetInteger", "Integer", vr, nvr))
+pub extern "C" fn fmi2SetInteger(
+    c: Fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    _value: *const c_int,
+) -> Fmi2Status {
+    with_component(c, "fmi2SetInteger", |_| {
+        no_variables_of("fmi2SetInteger", "Integer", vr, nvr)
+    })
 }
 
 /// `fmi2SetBoolean`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetBoolean(c: Fmi2Component, vr: *const u32, nvr: usize, _value: *const c_int) -> Fmi2Status {
-    with_component(c, "fmi2SetBoolean", |_| no_variables_of("fmi2SetBoolean", "Boolean", vr, nvr))
+pub extern "C" fn fmi2SetBoolean(
+    c: Fmi2Component,
+    vr: *const u32,
+    nvr: usize,
+    _value: *const c_int,
+) -> Fmi2Status {
+    with_component(c, "fmi2SetBoolean", |_| {
+        no_variables_of("fmi2SetBoolean", "Boolean", vr, nvr)
+    })
 }
 
 /// `fmi2SetString`.
@@ -580,7 +631,9 @@ pub extern "C" fn fmi2SetString(
     nvr: usize,
     _value: *const *const c_char,
 ) -> Fmi2Status {
-    with_component(c, "fmi2SetString", |_| no_variables_of("fmi2SetString", "String", vr, nvr))
+    with_component(c, "fmi2SetString", |_| {
+        no_variables_of("fmi2SetString", "String", vr, nvr)
+    })
 }
 
 // ----- FMU state --------------------------------------------------------------
@@ -661,14 +714,27 @@ fn no_serialization(function: &str) -> FmiResult<Fmi2Status> {
 
 /// `fmi2SerializedFMUstateSize`: not implemented (fmi2Error).
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, _s: Fmi2FmuState, _size: *mut usize) -> Fmi2Status {
-    with_component(c, "fmi2SerializedFMUstateSize", |_| no_serialization("fmi2SerializedFMUstateSize"))
+pub extern "C" fn fmi2SerializedFMUstateSize(
+    c: Fmi2Component,
+    _s: Fmi2FmuState,
+    _size: *mut usize,
+) -> Fmi2Status {
+    with_component(c, "fmi2SerializedFMUstateSize", |_| {
+        no_serialization("fmi2SerializedFMUstateSize")
+    })
 }
 
 /// `fmi2SerializeFMUstate`: not implemented (fmi2Error).
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SerializeFMUstate(c: Fmi2Component, _s: Fmi2FmuState, _b: *mut c_char, _size: usize) -> Fmi2Status {
-    with_component(c, "fmi2SerializeFMUstate", |_| no_serialization("fmi2SerializeFMUstate"))
+pub extern "C" fn fmi2SerializeFMUstate(
+    c: Fmi2Component,
+    _s: Fmi2FmuState,
+    _b: *mut c_char,
+    _size: usize,
+) -> Fmi2Status {
+    with_component(c, "fmi2SerializeFMUstate", |_| {
+        no_serialization("fmi2SerializeFMUstate")
+    })
 }
 
 /// `fmi2DeSerializeFMUstate`: not implemented (fmi2Error).
@@ -679,7 +745,9 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
     _size: usize,
     _s: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    with_component(c, "fmi2DeSerializeFMUstate", |_| no_serialization("fmi2DeSerializeFMUstate"))
+    with_component(c, "fmi2DeSerializeFMUstate", |_| {
+        no_serialization("fmi2DeSerializeFMUstate")
+    })
 }
 
 // ----- Directional derivatives -------------------------------------------------
@@ -712,7 +780,9 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
 /// `fmi2EnterEventMode`.
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
-    with_component(c, "fmi2EnterEventMode", |comp| ok(comp.instance.enter_event_mode()))
+    with_component(c, "fmi2EnterEventMode", |comp| {
+        ok(comp.instance.enter_event_mode())
+    })
 }
 
 /// `fmi2NewDiscreteStates`: no discrete states, no time events.
@@ -769,7 +839,11 @@ pub extern "C" fn fmi2SetTime(c: Fmi2Component, time: f64) -> Fmi2Status {
 
 /// `fmi2SetContinuousStates`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const f64, nx: usize) -> Fmi2Status {
+pub extern "C" fn fmi2SetContinuousStates(
+    c: Fmi2Component,
+    x: *const f64,
+    nx: usize,
+) -> Fmi2Status {
     const F: &str = "fmi2SetContinuousStates";
     with_component(c, F, |comp| {
         let x = slice(F, "x", x, nx)?;
@@ -779,7 +853,11 @@ pub extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const f64, nx: u
 
 /// `fmi2GetDerivatives`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetDerivatives(c: Fmi2Component, derivatives: *mut f64, nx: usize) -> Fmi2Status {
+pub extern "C" fn fmi2GetDerivatives(
+    c: Fmi2Component,
+    derivatives: *mut f64,
+    nx: usize,
+) -> Fmi2Status {
     const F: &str = "fmi2GetDerivatives";
     with_component(c, F, |comp| {
         let dx = slice_mut(F, "derivatives", derivatives, nx)?;
@@ -893,7 +971,11 @@ fn status_kind_error(function: &str) -> FmiResult<Fmi2Status> {
 
 /// `fmi2GetStatus`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetStatus(c: Fmi2Component, _kind: c_int, _value: *mut Fmi2Status) -> Fmi2Status {
+pub extern "C" fn fmi2GetStatus(
+    c: Fmi2Component,
+    _kind: c_int,
+    _value: *mut Fmi2Status,
+) -> Fmi2Status {
     with_component(c, "fmi2GetStatus", |_| status_kind_error("fmi2GetStatus"))
 }
 
@@ -913,13 +995,23 @@ pub extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut f
 
 /// `fmi2GetIntegerStatus`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, _kind: c_int, _value: *mut c_int) -> Fmi2Status {
-    with_component(c, "fmi2GetIntegerStatus", |_| status_kind_error("fmi2GetIntegerStatus"))
+pub extern "C" fn fmi2GetIntegerStatus(
+    c: Fmi2Component,
+    _kind: c_int,
+    _value: *mut c_int,
+) -> Fmi2Status {
+    with_component(c, "fmi2GetIntegerStatus", |_| {
+        status_kind_error("fmi2GetIntegerStatus")
+    })
 }
 
 /// `fmi2GetBooleanStatus`: fmi2Terminated (3) is false while running.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
+pub extern "C" fn fmi2GetBooleanStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
     const F: &str = "fmi2GetBooleanStatus";
     with_component(c, F, |comp| {
         if kind != 3 {
@@ -933,8 +1025,14 @@ pub extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mu
 
 /// `fmi2GetStringStatus`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetStringStatus(c: Fmi2Component, _kind: c_int, _value: *mut *const c_char) -> Fmi2Status {
-    with_component(c, "fmi2GetStringStatus", |_| status_kind_error("fmi2GetStringStatus"))
+pub extern "C" fn fmi2GetStringStatus(
+    c: Fmi2Component,
+    _kind: c_int,
+    _value: *mut *const c_char,
+) -> Fmi2Status {
+    with_component(c, "fmi2GetStringStatus", |_| {
+        status_kind_error("fmi2GetStringStatus")
+    })
 }
 
 #[cfg(test)]
@@ -943,7 +1041,10 @@ mod tests {
 
     #[test]
     fn null_and_foreign_components_are_errors() {
-        assert_eq!(fmi2EnterInitializationMode(std::ptr::null_mut()), FMI2_ERROR);
+        assert_eq!(
+            fmi2EnterInitializationMode(std::ptr::null_mut()),
+            FMI2_ERROR
+        );
         let mut x = 0u64;
         let foreign = &mut x as *mut u64 as Fmi2Component;
         assert_eq!(fmi2Terminate(foreign), FMI2_ERROR);

@@ -208,7 +208,9 @@ fn finite(what: &str, v: f64) -> FmiResult<()> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(FmiError::error(format!("{what}: {v} is not a finite number")))
+        Err(FmiError::error(format!(
+            "{what}: {v} is not a finite number"
+        )))
     }
 }
 
@@ -434,7 +436,8 @@ impl Instance {
         let mut dx = vec![0.0; if need_dx { l.n } else { 0 }];
         let mut y = vec![0.0; if need_y { l.outputs } else { 0 }];
         if need_dx {
-            self.model.rhs(self.t, &self.x, &self.u, self.rates(), &mut dx);
+            self.model
+                .rhs(self.t, &self.x, &self.u, self.rates(), &mut dx);
         }
         if need_y {
             self.model
@@ -533,7 +536,11 @@ impl Instance {
         self.expect_kind(F, Kind::CoSimulation)?;
         self.expect(
             F,
-            &[Phase::Instantiated, Phase::Initialization, Phase::StepComplete],
+            &[
+                Phase::Instantiated,
+                Phase::Initialization,
+                Phase::StepComplete,
+            ],
         )?;
         let mut changes = Vec::new();
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {

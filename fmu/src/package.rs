@@ -76,7 +76,11 @@ fn check_names(c: &Compiled) -> Result<(), ExportError> {
         .states
         .iter()
         .map(|v| (v.name.clone(), "state"))
-        .chain(d.states.iter().map(|v| (format!("der({})", v.name), "state derivative")))
+        .chain(
+            d.states
+                .iter()
+                .map(|v| (format!("der({})", v.name), "state derivative")),
+        )
         .chain(d.inputs.iter().map(|v| (v.name.clone(), "input")))
         .chain(d.outputs.iter().map(|v| (v.name.clone(), "output")))
         .chain(d.params.iter().map(|v| (v.name.clone(), "parameter")));
@@ -175,13 +179,21 @@ pub fn fmu_bytes(e: &Export<'_>) -> Result<Vec<u8>, ExportError> {
             e.library.to_vec(),
             0o755,
         ),
-        ("resources/model.gear".into(), c.source.clone().into_bytes(), 0o644),
+        (
+            "resources/model.gear".into(),
+            c.source.clone().into_bytes(),
+            0o644,
+        ),
         (
             "documentation/index.html".into(),
             index_html(c, &s, identifier, e.interfaces).into_bytes(),
             0o644,
         ),
-        ("documentation/listing.txt".into(), c.listing().into_bytes(), 0o644),
+        (
+            "documentation/listing.txt".into(),
+            c.listing().into_bytes(),
+            0o644,
+        ),
     ];
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let zerr = |err: zip::result::ZipError| ExportError(format!("cannot build the zip: {err}"));

@@ -275,7 +275,10 @@ pub fn model_description(
             ),
             Var::Derivative(i) => (
                 format!("der({})", d.states[i].name),
-                format!("time derivative of {}: {}", d.states[i].name, d.states[i].doc),
+                format!(
+                    "time derivative of {}: {}",
+                    d.states[i].name, d.states[i].doc
+                ),
                 r#"causality="local" variability="continuous" initial="calculated""#.to_string(),
                 format!(r#"unit="{unit}" derivative="{}""#, i + 1),
             ),
@@ -288,8 +291,7 @@ pub fn model_description(
             Var::Output(j) => (
                 d.outputs[j].name.clone(),
                 d.outputs[j].doc.clone(),
-                r#"causality="output" variability="continuous" initial="calculated""#
-                    .to_string(),
+                r#"causality="output" variability="continuous" initial="calculated""#.to_string(),
                 format!(r#"unit="{unit}""#),
             ),
             Var::Param(p) => (
@@ -321,7 +323,10 @@ pub fn model_description(
             ix.extend(ps.iter().map(|&p| idx(Var::Param(p))));
         }
         ix.sort_unstable();
-        ix.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
+        ix.iter()
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
     };
     let _ = writeln!(w, "  <ModelStructure>");
     let _ = writeln!(w, "    <Outputs>");
