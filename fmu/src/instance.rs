@@ -493,6 +493,12 @@ impl Instance {
                          the end of initialization"
                     )));
                 }
+                Var::Param(_) if self.phase == Phase::ContinuousTime => {
+                    return Err(FmiError::error(format!(
+                        "{F}: tunable parameter `{name}` can change in event mode, not in \
+                         continuous-time mode (call fmi2EnterEventMode first)"
+                    )));
+                }
                 _ => {}
             }
             changes.push((v, value));

@@ -506,8 +506,10 @@ def test_model_exchange_wrong_calls_are_errors(fmus):
         # A fixed parameter cannot change after initialization, a tunable can.
         p.expect_error(lambda: f.setReal([p.vr["J_in"]], [1.0]), "J_in", "fixed")
         f.setReal([p.vr["tau_FC1"]], [0.05])
+        assert f.getReal([p.vr["tau_FC1"]]) == [0.05]
         p.expect_error(lambda: f.setReal([p.states[0].valueReference], [1.0]), "fmi2SetContinuousStates")
         f.enterContinuousTimeMode()
+        p.expect_error(lambda: f.setReal([p.vr["tau_FC1"]], [0.04]), "tau_FC1", "event mode")
         x = (ctypes.c_double * nx)(*([1.0] * nx))
         assert raw["fmi2SetContinuousStates"](f.component, x, nx - 1) == 3
         bad = (ctypes.c_double * nx)(*([float("nan")] + [1.0] * (nx - 1)))
