@@ -1052,6 +1052,36 @@ mod tests {
         assert_eq!(x, 0);
     }
 
+    /// A component registered as fmi2Instantiate would (without a logger:
+    /// a variadic logger cannot be written in stable Rust; the Python tests
+    /// check the messages).
+    fn component() -> Fmi2Component {
+        let source = include_str!("../../models/simpson.gear");
+        let comp = Component {
+            instance: Instance::new("t", Kind::CoSimulation, source).unwrap(),
+            logger: None,
+            env: std::ptr::null_mut(),
+            name: cstring("t"),
+            logging_on: false,
+        };
+        let p = Box::into_raw(Box::new(comp));
+        registry(&COMPONENTS).insert(p as usize);
+        p as Fmi2Component
+    }
+
+    #[test]
+    fn a_panic_is_fatal_and_poisons_the_instance() {
+        let c = component();
+        assert_eq!(with_component(c, "test", |_| panic!("boom")), FMI2_FATAL);
+        // Poisoned: every further call is refused, not run.
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_ERROR);
+        assert_eq!(fmi2Reset(c), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        fmi2FreeInstance(c);
+        // Freed: no longer a live component.
+        assert_eq!(fmi2Terminate(c), FMI2_ERROR);
+    }
+
     #[test]
     fn instantiate_without_callbacks_is_null() {
         let c = fmi2Instantiate(
