@@ -134,6 +134,7 @@ impl Sensitivities {
 /// `fmi2SetRealInputDerivatives`, zero unless set).
 struct Driven<'a> {
     model: &'a InterpretedModel,
+    n: usize,
     t0: f64,
     u0: &'a [f64],
     du: &'a [f64],
@@ -152,7 +153,7 @@ impl Driven<'_> {
 
 impl DynSystem for Driven<'_> {
     fn dim(&self) -> usize {
-        self.model.description().n()
+        self.n
     }
 
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
@@ -836,6 +837,7 @@ impl Instance {
             .map_err(|e| FmiError::error(format!("{F}: integrator options: {e}")))?;
         let sys = Driven {
             model: &self.model,
+            n: self.x.len(),
             t0: tc,
             u0: &self.u,
             du: &self.du,

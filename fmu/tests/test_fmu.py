@@ -264,11 +264,14 @@ def test_take_off_co_simulation_matches_orrery(fmus, reference):
 
 class Logged:
     """An FMU2Model/FMU2Slave of an exported FMU with a logger that keeps
-    the messages (through FMPy's C proxy, which formats them)."""
+    the messages. The FMU passes each message as the format with every `%`
+    doubled and no arguments, so the logger undoubles them; FMPy's C
+    formatting proxy (fmpy.logging.addLoggerProxy) is not used because it
+    keeps one process-wide pointer to the last Python logger, which dangles
+    once that logger is collected (a later FMU's log call then crashes)."""
 
     def __init__(self, path, cls):
         from fmpy.fmi2 import calloc, free
-        from fmpy.logging import addLoggerProxy
 
         self.md = read_model_description(path)
         self.dir = extract(path)
@@ -282,13 +285,12 @@ class Logged:
         self.messages = []
 
         def logger(env, name, status, category, message):
-            self.messages.append((status, message.decode("utf-8")))
+            self.messages.append((status, message.decode("utf-8").replace("%%", "%")))
 
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = fmi2CallbackLoggerTYPE(logger)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self.callbacks))
         self.fmu.instantiate(callbacks=self.callbacks)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.states = [d.variable.derivative for d in self.md.derivatives]
@@ -370,7 +372,7 @@ def initialised(path, cls, rng):
 def test_directional_derivatives_equal_central_differences(fmus, model):
     """fmi2GetDirectionalDerivative along every state and input direction
     equals a central difference of fmi2GetDerivatives (ẋ) and fmi2GetReal
-    (outputs), at random states."""
+    (outputs), at random states; and fmi2GetReal of der(x) is ẋ."""
     rng = random.Random(13)
     p, x, u = initialised(fmus[(model, "me")], FMU2Model, rng)
     try:
@@ -379,9 +381,10 @@ def test_directional_derivatives_equal_central_differences(fmus, model):
         unknown_vrs = der_vrs + out_vrs
 
         def evaluate(xv, uv):
+            """ẋ from fmi2GetDerivatives, then the outputs from fmi2GetReal."""
             p.fmu.setContinuousStates((ctypes.c_double * len(xv))(*xv), len(xv))
             p.fmu.setReal([v.valueReference for v in p.inputs], uv)
-            return np.array(p.fmu.getReal(unknown_vrs))
+            return np.array(derivatives(p.fmu, len(xv)) + p.fmu.getReal(out_vrs))
 
         knowns = [(s.valueReference, float(s.nominal), ("x", j)) for j, s in enumerate(p.states)]
         knowns += [(v.valueReference, input_nominal(v), ("u", k)) for k, v in enumerate(p.inputs)]
@@ -413,6 +416,7 @@ def test_directional_derivatives_equal_central_differences(fmus, model):
                 (p.md.modelVariables[unknown_vrs[i]].name, known, dd[i], fd[i]) for i in bad[:5]
             ]
         evaluate(x, u)
+        assert p.fmu.getReal(der_vrs) == derivatives(p.fmu, len(x))
         # Linearity of the seed: J·(a e_i + b e_j) = a J e_i + b J e_j.
         a, b = 0.3, -1.7
         vi, vj = p.states[0].valueReference, p.inputs[0].valueReference
