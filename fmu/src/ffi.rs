@@ -104,6 +104,13 @@ fn registry(r: &'static Mutex<BTreeSet<usize>>) -> std::sync::MutexGuard<'static
     r.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// A line on stderr for failures with no logger to tell; never panics
+/// (`eprintln!` would on a closed stderr).
+fn stderr(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{args}");
+}
+
 fn cstring(s: &str) -> CString {
     CString::new(s.replace('\0', " ")).unwrap_or_default()
 }
@@ -157,10 +164,10 @@ fn with_component(
 ) -> Fmi2Status {
     if c.is_null() || !registry(&COMPONENTS).contains(&(c as usize)) {
         // No instance, so no logger to tell: stderr is all there is.
-        eprintln!(
+        stderr(format_args!(
             "orrery-fmu: {function}: the component pointer {c:p} is null or not a live \
              instance of this FMU"
-        );
+        ));
         return FMI2_ERROR;
     }
     // SAFETY: `c` is in the registry, so it is a `Box<Component>` this
@@ -428,13 +435,15 @@ pub extern "C" fn fmi2Instantiate(
         }
         Ok(Err((logger, env, name, message))) => {
             if logger.is_none() {
-                eprintln!("orrery-fmu: {message}");
+                stderr(format_args!("orrery-fmu: {message}"));
             }
             log_to(logger, env, &name, FMI2_ERROR, "logStatusError", &message);
             std::ptr::null_mut()
         }
         Err(_) => {
-            eprintln!("orrery-fmu: fmi2Instantiate: internal error (panic)");
+            stderr(format_args!(
+                "orrery-fmu: fmi2Instantiate: internal error (panic)"
+            ));
             std::ptr::null_mut()
         }
     }
@@ -451,7 +460,9 @@ pub extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
         let comp = unsafe { Box::from_raw(c as *mut Component) };
         let _ = catch_unwind(AssertUnwindSafe(move || drop(comp)));
     } else {
-        eprintln!("orrery-fmu: fmi2FreeInstance: {c:p} is null or not a live instance");
+        stderr(format_args!(
+            "orrery-fmu: fmi2FreeInstance: {c:p} is null or not a live instance"
+        ));
     }
 }
 
