@@ -1,14 +1,17 @@
-//! Simulation of the paper's vehicle model: scenarios, input profiles, the
-//! shift controller and results.
+//! Simulation of any model: scenarios, input profiles, the shift controller
+//! derived from the gears table, results and power flows.
 
+mod dyn_shim;
 pub mod inputs;
+mod layout;
+pub mod plan;
 pub mod powerflow;
 pub mod profile;
 pub mod results;
 pub mod run;
+pub mod scenario;
 
 pub use powerflow::steady_state_power_flow;
 pub use results::{Column, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats};
-pub use run::{SimError, simulate};
+pub use run::{EnergyAudit, SimError, energy_audit, model_topology, simulate};
 pub use scenario::Scenario;
-pub mod scenario;

@@ -1,36 +1,46 @@
-//! Power flows from a simulated state (paper Fig. 4): the power in every
-//! branch of the gearbox computed in situ from the element torques and the
-//! member speeds, then the splitting and merging nodes and circulation loops
-//! found by `orrery_compiler::analysis::power_flow`.
+//! Power flows from a simulated state (paper Fig. 4), for any model: the
+//! power in every branch of the gearbox computed in situ from the element
+//! torques and the member speeds of the results (read through their
+//! [`Layout`](super::Layout)), then the splitting and merging nodes and
+//! circulation loops found by `orrery_compiler::analysis::power_flow`.
 
+use super::plan::{GearTable, RPM};
 use super::results::Results;
-use super::run::{SimError, gear_elements, simulate, topology_and_kinds};
+use super::run::{SimError, model_topology, simulate};
 use super::scenario::{Initial, Scenario, Solver};
 use orrery_compiler::analysis::powerflow::{ENGINE, LOAD};
 use orrery_compiler::analysis::{PortPower, PowerFlow, power_flow};
 use orrery_compiler::topology::Topology;
+use orrery_runtime::Model;
 use std::collections::BTreeMap;
 
 const PORTS: [&str; 3] = ["sun", "carrier", "ring"];
-const LETTERS: [&str; 3] = ["a", "b", "c"];
 
 /// Power of every port at sample k (positive = from the member into the
 /// element), with the engine and load ports closing the input and output
 /// member balances, and fractions of the power entering the gearbox.
+/// `None` if the results have no layout for `topo` (no member speeds or a
+/// different number of gear sets or shift elements).
 pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Vec<PortPower>> {
-    let value = |name: &str| results.column(name).map(|c| c[k]);
-    let speed = |m: usize| value(&format!("omega_{}", topo.members[m].name));
+    let layout = &results.layout;
+    if layout.member_speeds.len() != topo.members.len()
+        || layout.gear_sets.len() != topo.gearsets.len()
+        || layout.elements.len() != topo.shift_elements.len()
+    {
+        return None;
+    }
+    let value = |c: usize| results.data.get(c).and_then(|col| col.get(k)).copied();
+    let speed = |m: usize| value(layout.member_speeds[m].1);
     let mut ports = Vec::new();
-    for set in &topo.gearsets {
-        let sfx = orrery_compiler::equations::gearset_suffix(&set.name);
+    for (set, cols) in topo.gearsets.iter().zip(&layout.gear_sets) {
         for p in 0..3 {
-            let torque = value(&format!("T_{}{sfx}", LETTERS[p]))?;
+            let torque = value(cols.torques[p])?;
             let member = set.ports[p];
             ports.push((set.name.clone(), PORTS[p], member, -torque * speed(member)?));
         }
     }
-    for se in &topo.shift_elements {
-        let torque = value(&format!("T_{}", se.name))?;
+    for (se, cols) in topo.shift_elements.iter().zip(&layout.elements) {
+        let torque = value(cols.torque)?;
         if let Some(from) = se.from {
             ports.push((se.name.clone(), "from", from, torque * speed(from)?));
         }
@@ -61,58 +71,69 @@ pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Ve
 }
 
 /// The scenario that holds gear `gear` at full throttle for a second from
-/// an engine speed of 3000 rpm: long enough for every transient of the
+/// the middle of the engine's speed range (the mean of the first and last
+/// speed of its full-load curve): long enough for every transient of the
 /// compliant elements to decay.
 pub fn steady_gear_scenario(topo: &Topology, gear: &str) -> Result<Scenario, SimError> {
-    let engaged = gear_elements(topo, gear).ok_or_else(|| SimError::Scenario {
-        scenario: format!("steady gear {gear}"),
-        message: format!(
-            "unknown gear `{gear}`; the shift matrix has {}",
-            topo.gears
-                .iter()
-                .map(|g| g.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
+    let name = format!("steady gear {gear}");
+    let err = |message: String| SimError::Scenario {
+        scenario: name.clone(),
+        message,
+    };
+    let table = GearTable::new(topo);
+    let g = table.find(gear).ok_or_else(|| {
+        err(format!(
+            "unknown gear `{gear}`; the gears table of `{}` has {}",
+            topo.name,
+            table.list()
+        ))
     })?;
-    let kin = orrery_compiler::analysis::kinematics(topo, &engaged);
-    let ratio = kin.ratio.ok_or_else(|| SimError::Scenario {
-        scenario: format!("steady gear {gear}"),
-        message: format!("gear `{gear}` has no ratio"),
-    })?;
-    // Vehicle speed for 3000 rpm at the engine (final drive 3.07, r 0.37 m).
-    let w_in = 3000.0 * std::f64::consts::PI / 30.0;
-    let v = (w_in / ratio / 3.07 * 0.37).abs();
-    let names: Vec<String> = engaged
-        .iter()
-        .map(|&e| topo.shift_elements[e].name.clone())
-        .collect();
+    if table.ratios[g].is_none() {
+        return Err(err(format!("gear `{gear}` has no ratio")));
+    }
+    let curve = &topo
+        .engine
+        .as_ref()
+        .ok_or_else(|| {
+            err(format!(
+                "model `{}` has no engine to hold the gear at full throttle",
+                topo.name
+            ))
+        })?
+        .curve;
+    let (lo, hi) = (
+        curve.first().map_or(0.0, |p| p.0),
+        curve.last().map_or(0.0, |p| p.0),
+    );
+    let w_in = 0.5 * (lo + hi);
     Ok(Scenario {
-        name: format!("steady gear {gear}"),
+        name: name.clone(),
         description: format!("full throttle held in gear {gear}"),
         duration: 1.0,
         sample_interval: 1e-3,
         solver: Solver::default(),
         initial: Initial {
-            engaged: names,
+            engaged: None,
             engaged_pressure_bar: 20.0,
-            engine_rpm: None,
-            vehicle_kmh: v * 3.6,
-            gear: None,
+            input_rpm: Some(w_in / RPM),
+            output_rpm: None,
+            vehicle_kmh: None,
+            gear: Some(gear.to_string()),
         },
         throttle: vec![[0.0, 1.0]],
         pressure: BTreeMap::new(),
+        inputs: BTreeMap::new(),
         controller: None,
     })
 }
 
-/// The power flow of gear `gear` from a simulated steady state (the last
-/// sample of [`steady_gear_scenario`]); ports below 0.1 % of the input power
-/// are left out of the graph.
-pub fn steady_state_power_flow(gear: &str) -> Result<PowerFlow, SimError> {
-    let (topo, _) = topology_and_kinds();
+/// The power flow of gear `gear` of `model` from a simulated steady state
+/// (the last sample of [`steady_gear_scenario`]); ports below 0.1 % of the
+/// input power are left out of the graph.
+pub fn steady_state_power_flow<M: Model>(model: &M, gear: &str) -> Result<PowerFlow, SimError> {
+    let topo = model_topology(model)?;
     let scenario = steady_gear_scenario(&topo, gear)?;
-    let results = simulate(&scenario, &mut |_| {})?;
+    let results = simulate(model, &scenario, &mut |_| {})?;
     let last = results.len().saturating_sub(1);
     let ports = port_powers_at(&topo, &results, last).ok_or_else(|| SimError::Scenario {
         scenario: scenario.name.clone(),

@@ -1,25 +1,36 @@
-//! Running a scenario on the paper's model.
+//! Running a scenario on any model.
 //!
-//! The run uses the energy-audit variant of the generated nine-speed model
-//! (`NineSpeedAudit`: the same equations plus quadratures of the engine work
-//! and every dissipation channel), integrated with the `no_std` Rosenbrock
-//! runtime. Samples come from dense output at the scenario's interval; a
-//! shift controller runs at its control period with access to the inputs.
+//! [`simulate`] takes anything that implements [`orrery_runtime::Model`] —
+//! a model generated from `models/*.gear` by the build script, a
+//! `transmission!` block in a user's crate, or the interpreted model the
+//! command line builds from a `.gear` file at run time — and integrates it
+//! with the runtime's slice-level Rosenbrock integrator
+//! ([`DynIntegrator`]), the same arithmetic as the fixed-size one. The
+//! model's inputs are the scenario's piecewise-linear profiles (their
+//! corners are integrator breakpoints); a shift controller derived from
+//! the gears table ([`super::plan`]) changes them at its control period;
+//! samples come from dense output at the scenario's interval.
+//!
+//! What the run needs to know about the model — which state is which
+//! member's speed, which input commands which element, which output is its
+//! slip — comes from the model's [`Description`](orrery_runtime::model::Description),
+//! never from names; the kinematics and statics of the initial state come
+//! from `orrery_compiler::analysis` on the topology compiled from the
+//! description's declaration text.
 
-use super::inputs::ProfileInputs;
+use super::dyn_shim::{DynIntegrator, DynObserver, DynOptions, DynSystem};
+use super::layout::Info;
+use super::plan::{self, GearTable, RPM, ShiftStep};
 use super::profile::Profile;
-use super::results::{Column, Event, Results, RunStats};
-use super::scenario::{Controller, Scenario};
-use crate::models::nine_speed_audit::{
-    self as model, M, N, NineSpeedAudit, OUTPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS,
-};
-use orrery_compiler::equations::StateKind;
+use super::results::{Column, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats};
+use super::scenario::{Scenario, UpshiftRpm};
+use orrery_compiler::analysis::{kinematics, statics};
 use orrery_compiler::topology::Topology;
-use orrery_runtime::{Integrator, Method, Observer, Options};
+use orrery_runtime::model::{AuditChannel, MemberRole, StateKind};
+use orrery_runtime::{Method, Model};
+use serde::Serialize;
+use std::collections::VecDeque;
 use std::time::Instant;
-
-/// The model the simulator runs.
-pub type Model = NineSpeedAudit<ProfileInputs<M>>;
 
 /// A shift element counts as locked while its clamp force is positive and
 /// |ω_slip| stays below this (0.5 rad/s ≈ 4.8 rpm); it unlocks above twice
@@ -29,7 +40,14 @@ pub const LOCK_SLIP: f64 = 0.5;
 /// km/h per m/s.
 const KMH: f64 = 3.6;
 
-/// A simulation that could not finish.
+/// Pa per bar.
+const BAR: f64 = 1e5;
+
+/// Inputs a model may have (64 shift elements and the throttle): the
+/// evaluation buffers live on the stack.
+const MAX_INPUTS: usize = 65;
+
+/// A simulation that could not run or finish.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// The scenario does not fit the model (unknown element, gear, …).
@@ -37,29 +55,68 @@ pub enum SimError {
     Scenario {
         /// Scenario name.
         scenario: String,
-        /// What does not fit.
+        /// What does not fit, naming the key and the model's valid names.
         message: String,
     },
-    /// The integrator failed (step size underflow, non-finite state, …),
-    /// with t and the state named.
-    #[error("scenario `{scenario}`: integration failed: {message}")]
+    /// The model cannot be simulated (its description and declaration
+    /// disagree, it has no shift matrix where one is needed, …).
+    #[error("model `{model}`: {message}")]
+    Model {
+        /// Model name.
+        model: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The integrator failed (step size underflow, non-finite state, …).
+    #[error(
+        "scenario `{scenario}`: integration failed{}{}",
+        t.map_or(String::new(), |t| format!(" at t = {t} s")),
+        state.as_ref().map_or(String::new(), |s| format!(" (state `{s}`)"))
+    )]
     Integration {
         /// Scenario name.
         scenario: String,
-        /// The runtime's error, with the state's name.
-        message: String,
+        /// When, if the error has a time.
+        t: Option<f64>,
+        /// The state concerned, if the error names one.
+        state: Option<String>,
+        /// The runtime's error.
+        #[source]
+        source: orrery_runtime::Error,
     },
 }
 
-/// The compiled topology of the built-in model (for kinematics and statics)
-/// and the kinds of the run model's states (the base model's, then the
-/// energy-audit quadratures). Compiling takes milliseconds.
-pub fn topology_and_kinds() -> (Topology, Vec<StateKind>) {
-    let compiled = orrery_compiler::compile_str(crate::models::NINE_SPEED_SOURCE)
-        .unwrap_or_else(|e| unreachable!("the built-in model compiled at build time: {e}"));
-    let mut kinds: Vec<StateKind> = compiled.equations.states.iter().map(|s| s.kind).collect();
-    kinds.resize(N, StateKind::Energy);
-    (compiled.topology, kinds)
+/// The compiled topology of a model's declaration (for kinematics and
+/// statics): parsed and checked, without deriving equations.
+pub fn topology_of(source: &str, model: &str) -> Result<Topology, SimError> {
+    orrery_compiler::parse::parse_str(source)
+        .and_then(|ast| orrery_compiler::check::check(&ast))
+        .map_err(|d| SimError::Model {
+            model: model.to_string(),
+            message: format!(
+                "its declaration does not compile:\n{}",
+                d.render(&format!("<{model}>"), source)
+            ),
+        })
+}
+
+/// The topology of a model, checked against its description.
+pub fn model_topology<M: Model>(model: &M) -> Result<Topology, SimError> {
+    let info = info_of(model)?;
+    let topo = topology_of(&info.source, &info.name)?;
+    info.check_against(&topo).map_err(|message| SimError::Model {
+        model: info.name.clone(),
+        message,
+    })?;
+    Ok(topo)
+}
+
+fn info_of<M: Model>(model: &M) -> Result<Info, SimError> {
+    let d = model.description();
+    Info::new(&d).map_err(|message| SimError::Model {
+        model: d.name.as_ref().to_string(),
+        message,
+    })
 }
 
 /// Absolute tolerance scale of each kind of state (the scenario's atol is
@@ -76,64 +133,261 @@ fn atol_scale(kind: StateKind) -> f64 {
     }
 }
 
-fn shift_index(topo: &Topology, scenario: &Scenario, name: &str) -> Result<usize, SimError> {
-    topo.shift_element(name).ok_or_else(|| SimError::Scenario {
-        scenario: scenario.name.clone(),
-        message: format!(
-            "unknown shift element `{name}`; the model has {}",
-            topo.shift_elements
-                .iter()
-                .map(|s| s.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    })
-}
-
-/// The gear called `name` and its engaged elements.
-pub fn gear_elements(topo: &Topology, name: &str) -> Option<Vec<usize>> {
-    topo.gears
-        .iter()
-        .find(|g| g.name == name)
-        .map(|g| g.elements.clone())
-}
-
 fn bar_points(points: &[[f64; 2]]) -> Vec<(f64, f64)> {
-    points.iter().map(|p| (p[0], p[1] * 1e5)).collect()
+    points.iter().map(|p| (p[0], p[1] * BAR)).collect()
 }
 
-/// The input profiles of a scenario (SI units).
-fn build_inputs(topo: &Topology, sc: &Scenario) -> Result<ProfileInputs<M>, SimError> {
-    let err = |message: String| SimError::Scenario {
-        scenario: sc.name.clone(),
-        message,
-    };
-    let mut profiles: [Profile; M] = std::array::from_fn(|_| Profile::constant(0.0));
-    if !sc.throttle.is_empty() {
-        profiles[model::input::throttle] =
-            Profile::new(sc.throttle.iter().map(|p| (p[0], p[1])).collect())
-                .map_err(|e| err(format!("key `throttle`: {e}")))?;
+/// A scenario resolved against one model: indices instead of names.
+struct Resolved {
+    engaged: Vec<usize>,
+    gear: Option<usize>,
+    profiles: Vec<Profile>,
+    controller: Option<ControllerPlan>,
+}
+
+/// The controller of a scenario on one model.
+#[derive(Clone, Debug)]
+struct ControllerPlan {
+    period: f64,
+    settle: f64,
+    order: Vec<usize>,
+    top: usize,
+    up_in: Vec<f64>,
+    up_out: Vec<f64>,
+    down_in: Vec<f64>,
+    down_out: Vec<f64>,
+    up_ramps: (Vec<[f64; 2]>, Vec<[f64; 2]>),
+    down_ramps: (Vec<[f64; 2]>, Vec<[f64; 2]>),
+    commands: Vec<(f64, usize)>,
+}
+
+struct Resolver<'a> {
+    sc: &'a Scenario,
+    info: &'a Info,
+    table: &'a GearTable,
+}
+
+impl Resolver<'_> {
+    fn err(&self, message: String) -> SimError {
+        SimError::Scenario {
+            scenario: self.sc.name.clone(),
+            message,
+        }
     }
-    for name in &sc.initial.engaged {
-        let e = shift_index(topo, sc, name)?;
-        profiles[1 + e] = Profile::constant(sc.initial.engaged_pressure_bar * 1e5);
+
+    fn element(&self, key: &str, name: &str) -> Result<usize, SimError> {
+        self.info
+            .elements
+            .iter()
+            .position(|e| e.name == name)
+            .ok_or_else(|| {
+                self.err(format!(
+                    "key `{key}`: unknown shift element `{name}`; model `{}` has {}",
+                    self.info.name,
+                    self.table.element_list()
+                ))
+            })
     }
-    for (name, points) in &sc.pressure {
-        let e = shift_index(topo, sc, name)?;
-        profiles[1 + e] = Profile::new(bar_points(points))
-            .map_err(|m| err(format!("key `pressure.{name}`: {m}")))?;
+
+    fn gear(&self, key: &str, name: &str) -> Result<usize, SimError> {
+        self.table.find(name).ok_or_else(|| {
+            self.err(format!(
+                "key `{key}`: unknown gear `{name}`; the gears table of `{}` has {}",
+                self.info.name,
+                self.table.list()
+            ))
+        })
     }
-    Ok(ProfileInputs { profiles })
+
+    fn resolve(&self, topo: &Topology) -> Result<Resolved, SimError> {
+        let sc = self.sc;
+        let info = self.info;
+        let gear = match &sc.initial.gear {
+            Some(g) => Some(self.gear("initial.gear", g)?),
+            None => None,
+        };
+        let engaged: Vec<usize> = match (&sc.initial.engaged, gear) {
+            (Some(names), _) => names
+                .iter()
+                .map(|n| self.element("initial.engaged", n))
+                .collect::<Result<_, _>>()?,
+            (None, Some(g)) => self.table.elements[g].clone(),
+            (None, None) => Vec::new(),
+        };
+        let mut profiles = vec![Profile::constant(0.0); info.inputs.len()];
+        if !sc.throttle.is_empty() {
+            let k = info.throttle().ok_or_else(|| {
+                self.err(format!(
+                    "key `throttle`: model `{}` has no engine (inputs: {})",
+                    info.name,
+                    plan::quoted_list(&self.input_names())
+                ))
+            })?;
+            profiles[k] = Profile::new(sc.throttle.iter().map(|p| (p[0], p[1])).collect())
+                .map_err(|e| self.err(format!("key `throttle`: {e}")))?;
+        }
+        for &e in &engaged {
+            profiles[info.elements[e].command] =
+                Profile::constant(sc.initial.engaged_pressure_bar * BAR);
+        }
+        for (name, points) in &sc.pressure {
+            let key = format!("pressure.{name}");
+            let e = self.element(&key, name)?;
+            profiles[info.elements[e].command] = Profile::new(bar_points(points))
+                .map_err(|m| self.err(format!("key `{key}`: {m}")))?;
+        }
+        for (name, points) in &sc.inputs {
+            let key = format!("inputs.{name}");
+            let k = info.inputs.iter().position(|i| i.0 == *name).ok_or_else(|| {
+                self.err(format!(
+                    "key `{key}`: unknown input `{name}`; model `{}` has {}",
+                    info.name,
+                    plan::quoted_list(&self.input_names())
+                ))
+            })?;
+            profiles[k] = Profile::new(points.iter().map(|p| (p[0], p[1])).collect())
+                .map_err(|m| self.err(format!("key `{key}`: {m}")))?;
+        }
+        let controller = match &sc.controller {
+            Some(_) => Some(self.controller(topo, gear)?),
+            None => None,
+        };
+        Ok(Resolved {
+            engaged,
+            gear,
+            profiles,
+            controller,
+        })
+    }
+
+    fn input_names(&self) -> Vec<String> {
+        self.info.inputs.iter().map(|i| i.0.clone()).collect()
+    }
+
+    fn controller(&self, topo: &Topology, start: Option<usize>) -> Result<ControllerPlan, SimError> {
+        let Some(c) = &self.sc.controller else {
+            unreachable!("called with a controller")
+        };
+        let table = self.table;
+        if table.names.is_empty() {
+            return Err(self.err(format!(
+                "key `controller`: model `{}` has no gears table (`gears {{ … }}`) to shift in",
+                self.info.name
+            )));
+        }
+        let order: Vec<usize> = match &c.order {
+            Some(names) => names
+                .iter()
+                .map(|n| self.gear("controller.order", n))
+                .collect::<Result<_, _>>()?,
+            None => table.forward(),
+        };
+        let top = match &c.top_gear {
+            Some(name) => {
+                let g = self.gear("controller.top_gear", name)?;
+                order.iter().position(|&o| o == g).ok_or_else(|| {
+                    self.err(format!(
+                        "key `controller.top_gear`: gear `{name}` is not in the controller's order"
+                    ))
+                })?
+            }
+            None => order.len().saturating_sub(1),
+        };
+        let pairs = order.len().saturating_sub(1);
+        let speeds = |key: &str, s: &Option<UpshiftRpm>, none: f64| -> Result<Vec<f64>, SimError> {
+            match s {
+                None => Ok(vec![none; pairs]),
+                Some(UpshiftRpm::PerGear(v)) if v.len() != pairs => Err(self.err(format!(
+                    "key `controller.{key}`: expected one speed per gear pair ({pairs} for {}), found {}",
+                    plan::quoted_list(&order.iter().map(|&g| table.names[g].clone()).collect::<Vec<_>>()),
+                    v.len()
+                ))),
+                Some(s) => Ok((0..pairs).map(|i| s.at(i) * RPM).collect()),
+            }
+        };
+        let mut up_in = speeds("upshift_rpm", &c.upshift_rpm, f64::INFINITY)?;
+        let up_out = speeds("upshift_output_rpm", &c.upshift_output_rpm, f64::INFINITY)?;
+        let down_in = speeds("downshift_rpm", &c.downshift_rpm, f64::NEG_INFINITY)?;
+        let down_out = speeds("downshift_output_rpm", &c.downshift_output_rpm, f64::NEG_INFINITY)?;
+        if c.run_up && c.upshift_rpm.is_none() && c.upshift_output_rpm.is_none() {
+            up_in = plan::default_upshift_speeds(topo, table, &order)
+                .map_err(|m| self.err(format!("key `controller.run_up`: {m}")))?;
+        }
+        // Every step of the order must be a change the table can make, and
+        // a downshift speed must lie below where the upshift lands, or the
+        // controller would hunt between the two gears.
+        for (i, pair) in order.windows(2).enumerate() {
+            plan::plan_shift(table, pair[0], pair[1])
+                .map_err(|m| self.err(format!("key `controller.order`: {m}")))?;
+            if let (Some(r0), Some(r1)) = (table.ratios[pair[0]], table.ratios[pair[1]]) {
+                let landing = up_in[i] * r1 / r0;
+                if down_in[i] >= landing {
+                    return Err(self.err(format!(
+                        "key `controller.downshift_rpm`: {:.0} rpm for `{}` → `{}` is not below the input speed after the upshift ({:.0} rpm): the controller would hunt",
+                        down_in[i] / RPM,
+                        table.names[pair[1]],
+                        table.names[pair[0]],
+                        landing / RPM
+                    )));
+                }
+            }
+            if down_out[i] >= up_out[i] {
+                return Err(self.err(format!(
+                    "key `controller.downshift_output_rpm`: the downshift speed of `{}` → `{}` must lie below its upshift speed",
+                    table.names[pair[1]],
+                    table.names[pair[0]]
+                )));
+            }
+        }
+        let mut commands = Vec::new();
+        let mut at = start;
+        for cmd in &c.commands {
+            let g = self.gear("controller.command", &cmd.gear)?;
+            if let Some(from) = at {
+                plan::plan_shift(table, from, g)
+                    .map_err(|m| self.err(format!("key `controller.command` at {} s: {m}", cmd.t)))?;
+            }
+            at = Some(g);
+            commands.push((cmd.t, g));
+        }
+        if c.commands.is_empty() {
+            if let Some(g) = start {
+                if !order.contains(&g) {
+                    return Err(self.err(format!(
+                        "key `initial.gear`: gear `{}` is not in the controller's order ({})",
+                        table.names[g],
+                        plan::quoted_list(
+                            &order.iter().map(|&g| table.names[g].clone()).collect::<Vec<_>>()
+                        )
+                    )));
+                }
+            }
+        }
+        Ok(ControllerPlan {
+            period: c.period,
+            settle: c.settle,
+            order,
+            top,
+            up_in,
+            up_out,
+            down_in,
+            down_out,
+            up_ramps: (c.off_going.clone(), c.on_coming.clone()),
+            down_ramps: (c.down_off_going.clone(), c.down_on_coming.clone()),
+            commands,
+        })
+    }
 }
 
 /// Member speeds satisfying the gear-set relations and the engaged
-/// elements, with the given members' speeds fixed (least squares; an
-/// inconsistent or under-determined set is an error).
+/// elements, with the given members' speeds fixed (least squares). Errors:
+/// `Err(None)` when the speeds are not determined, `Err(Some(residual))`
+/// when the fixed speeds contradict each other.
 fn kinematic_speeds(
     topo: &Topology,
     engaged: &[usize],
     fixed: &[(usize, f64)],
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, Option<f64>> {
     let n = topo.members.len();
     let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
     for set in &topo.gearsets {
@@ -167,458 +421,658 @@ fn kinematic_speeds(
         .filter(|&&s| s > 1e-9 * smax)
         .count();
     if rank < n {
-        return Err(format!(
-            "the initial speeds are not determined: {} degree(s) of freedom left; engage more elements or give both `engine_rpm` and `vehicle_kmh`",
-            n - rank
-        ));
+        return Err(None);
     }
-    let x = svd.solve(&b, 1e-12).map_err(|e| e.to_string())?;
+    let x = svd.solve(&b, 1e-12).map_err(|_| None)?;
     let residual = (&a * &x - &b).amax();
     if residual > 1e-6 * b.amax().max(1.0) {
-        return Err("the initial speeds are over-determined: engine speed and vehicle speed do not fit the engaged elements".into());
+        return Err(Some(residual));
     }
     Ok(x.iter().copied().collect())
 }
 
-/// The initial state of a scenario: kinematically consistent speeds; twists,
-/// bristle states and shaft twists pre-loaded to the static torques when
-/// the engaged elements form a gear, so the run starts near equilibrium.
-fn initial_state(topo: &Topology, sc: &Scenario, sys: &Model) -> Result<[f64; N], SimError> {
+/// The initial state of a scenario: kinematically consistent speeds;
+/// pressures at their commands; bristle states on the friction curve of
+/// their slip; and, when the engaged elements form a gear, twists and
+/// bristle states pre-loaded to the static torques, so the run starts near
+/// equilibrium.
+fn initial_state<M: Model>(
+    model: &M,
+    info: &Info,
+    topo: &Topology,
+    sc: &Scenario,
+    res: &Resolved,
+) -> Result<Vec<f64>, SimError> {
     let err = |message: String| SimError::Scenario {
         scenario: sc.name.clone(),
         message,
     };
-    let p = &sys.params;
-    let engaged: Vec<usize> = sc
-        .initial
-        .engaged
-        .iter()
-        .map(|n| shift_index(topo, sc, n))
-        .collect::<Result<_, _>>()?;
-    let out = topo.outputs[0];
-    let v = sc.initial.vehicle_kmh / KMH;
-    let wheel_omega = v / p.r_front;
-    let w_out = wheel_omega * p.u0_shaft_1;
+    let n = info.states.len();
+    let m = info.inputs.len();
+    let p = |id| model.param(id);
+    let engaged = &res.engaged;
+    let out = info.output_member;
     let mut fixed = Vec::new();
-    let is_gear = orrery_compiler::analysis::kinematics(topo, &engaged).dof == 1;
-    if let Some(rpm) = sc.initial.engine_rpm {
-        if !is_gear || v == 0.0 {
-            fixed.push((topo.input, rpm * std::f64::consts::PI / 30.0));
+    if let Some(rpm) = sc.initial.input_rpm {
+        fixed.push((info.input_member, rpm * RPM));
+    }
+    let mut output_given = false;
+    if let Some(rpm) = sc.initial.output_rpm {
+        fixed.push((out, rpm * RPM));
+        output_given = true;
+    }
+    if let Some(kmh) = sc.initial.vehicle_kmh {
+        let veh = info.vehicle.as_ref().ok_or_else(|| {
+            err(format!(
+                "key `initial.vehicle_kmh`: model `{}` has no vehicle; give `initial.output_rpm`",
+                info.name
+            ))
+        })?;
+        for sh in &veh.shafts {
+            let r = p(veh.wheels[sh.wheel].radius);
+            fixed.push((sh.from, kmh / KMH / r * p(sh.ratio)));
         }
+        output_given = true;
     }
-    if !is_gear || v != 0.0 || sc.initial.engine_rpm.is_none() {
-        fixed.push((out, w_out));
+    let names: Vec<String> = engaged.iter().map(|&e| info.elements[e].name.clone()).collect();
+    let engaged_list = if names.is_empty() {
+        "no element engaged".to_string()
+    } else {
+        format!("{} engaged", names.join(" "))
+    };
+    let mut solved = kinematic_speeds(topo, engaged, &fixed);
+    if matches!(solved, Err(None)) && !output_given {
+        // The output (vehicle) is at rest unless the scenario says otherwise.
+        fixed.push((out, 0.0));
+        solved = kinematic_speeds(topo, engaged, &fixed);
     }
-    let speeds = kinematic_speeds(topo, &engaged, &fixed).map_err(err)?;
-    let mut x = [0.0; N];
-    for (m, w) in speeds.iter().enumerate() {
-        x[m] = *w;
-    }
-    x[model::state::omega_front] = wheel_omega;
-    x[model::state::omega_rear] = wheel_omega;
-    x[model::state::v_vehicle] = v;
-    let mut u = [0.0; M];
-    let mut du = [0.0; M];
-    orrery_runtime::InputSignals::eval(&sys.inputs, 0.0, &mut u, &mut du);
-    for (e, se) in topo.shift_elements.iter().enumerate() {
-        let pi = STATE_NAMES
-            .iter()
-            .position(|s| *s == format!("p_{}", se.name));
-        if let Some(pi) = pi {
-            x[pi] = u[1 + e];
+    let kin = kinematics(topo, engaged);
+    let speeds = solved.map_err(|e| match e {
+        None => err(format!(
+            "key `initial`: the initial speeds are not determined with {engaged_list}: {} degree(s) of freedom left; engage more elements (`initial.engaged` or `initial.gear`) or give both `input_rpm` and `output_rpm`/`vehicle_kmh`",
+            kin.dof.max(1)
+        )),
+        Some(_) => {
+            let implied = kin
+                .ratio
+                .zip(sc.initial.input_rpm)
+                .map(|(r, rpm)| format!(" (the ratio {r:.4} turns the output at {:.1} rpm for input_rpm = {rpm})", rpm / r))
+                .unwrap_or_default();
+            err(format!(
+                "key `initial`: inconsistent initial speeds: `input_rpm` and `output_rpm`/`vehicle_kmh` do not fit {engaged_list}{implied}; give one of them"
+            ))
         }
+    })?;
+    let mut x = vec![0.0; n];
+    for (mi, w) in speeds.iter().enumerate() {
+        x[info.speed(mi)] = *w;
+    }
+    if let Some(veh) = &info.vehicle {
+        let mut v = None;
+        for sh in &veh.shafts {
+            let wheel = &veh.wheels[sh.wheel];
+            let w = speeds[sh.from] / p(sh.ratio);
+            x[wheel.speed] = w;
+            v.get_or_insert(w * p(wheel.radius));
+        }
+        x[veh.velocity] = v.unwrap_or(0.0);
+    }
+    let mut u = vec![0.0; m];
+    let mut du = vec![0.0; m];
+    for (k, prof) in res.profiles.iter().enumerate() {
+        (u[k], du[k]) = prof.eval(0.0);
+    }
+    for e in &info.elements {
+        x[e.pressure] = u[e.command];
     }
     // Elements slipping at the start carry the steady bristle state of their
     // slip, z = sign(ω_slip)·μ_fs(|ω_slip|)/σ0 (ż = 0): the friction
     // coefficient starts on the curve instead of at σ1·ω_slip.
-    for (e, se) in topo.shift_elements.iter().enumerate() {
-        if engaged.contains(&e) {
+    for (i, e) in info.elements.iter().enumerate() {
+        if engaged.contains(&i) || e.curve.is_empty() {
             continue;
         }
-        let slip = se.from.map_or(0.0, |f| x[f]) - x[se.to];
-        let fr = &topo.frictions[se.friction];
-        let xs: Vec<f64> = fr.curve.iter().map(|q| q.0).collect();
-        let ys: Vec<f64> = fr.curve.iter().map(|q| q.1).collect();
+        let slip = e.from.map_or(0.0, |f| speeds[f]) - speeds[e.to];
+        let xs: Vec<f64> = e.curve.iter().map(|q| q.0).collect();
+        let ys: Vec<f64> = e.curve.iter().map(|q| q.1).collect();
         let mut ms = vec![0.0; xs.len()];
         orrery_runtime::math::pchip_slopes(&xs, &ys, &mut ms);
         let mu = orrery_runtime::math::pchip(&xs, &ys, &ms, slip.abs());
-        if let Some(zi) = STATE_NAMES
-            .iter()
-            .position(|n| *n == format!("z_{}", se.name))
-        {
-            x[zi] = if slip == 0.0 {
-                0.0
-            } else {
-                slip.signum() * mu / fr.sigma0
-            };
-        }
+        x[e.bristle] = if slip == 0.0 {
+            0.0
+        } else {
+            slip.signum() * mu / p(e.sigma0)
+        };
     }
     // Static pre-load in a gear: per unit input torque × the engine torque now.
-    if is_gear && v != 0.0 {
-        if let Some(st) = orrery_compiler::analysis::statics(topo, &engaged) {
-            let outputs = sys.outputs(0.0, &x);
-            let t_in = outputs.T_in;
-            for (s, set) in topo.gearsets.iter().enumerate() {
-                let comp = set.compliant_port();
-                let theta = STATE_NAMES
-                    .iter()
-                    .position(|n| *n == format!("theta_{}", set.name));
-                if let Some(ti) = theta {
-                    x[ti] = st.gearset_torques[s][comp] * t_in / set.stiffness;
-                }
+    let moving = speeds.iter().any(|&w| w != 0.0);
+    if kin.dof == 1 && moving {
+        if let (Some(st), Some((_, torque_out))) = (statics(topo, engaged), info.engine) {
+            let mut outputs = vec![0.0; info.outputs.len()];
+            model.outputs(0.0, &x, &u, &du, &mut outputs);
+            let t_in = outputs[torque_out];
+            for (s, set) in info.gear_sets.iter().enumerate() {
+                x[set.twist] = st.gearset_torques[s][set.compliant] * t_in / p(set.stiffness);
             }
             for &(e, torque) in &st.shift_torques {
-                let se = &topo.shift_elements[e];
-                let fr = &topo.frictions[se.friction];
-                let f_n = (u[1 + e] * se.piston - se.spring).max(0.0);
-                let zi = STATE_NAMES
-                    .iter()
-                    .position(|n| *n == format!("z_{}", se.name));
-                if let (Some(zi), true) = (zi, f_n > 0.0) {
-                    let mu = torque * t_in / (f_n * se.radius * se.plates);
-                    x[zi] = mu / fr.sigma0;
+                let el = &info.elements[e];
+                let f_n = (u[el.command] * p(el.piston) - p(el.spring)).max(0.0);
+                if f_n > 0.0 {
+                    let mu = torque * t_in / (f_n * p(el.radius) * p(el.faces));
+                    x[el.bristle] = mu / p(el.sigma0);
                 }
             }
-            let t_shaft = st.output_torque * t_in / 2.0;
-            x[model::state::phi_shaft_1] = t_shaft / p.c_shaft_1;
-            x[model::state::phi_shaft_2] = t_shaft / p.c_shaft_2;
+            if let Some(veh) = &info.vehicle {
+                let from_out = veh.shafts.iter().filter(|s| s.from == out).count();
+                for sh in veh.shafts.iter().filter(|s| s.from == out) {
+                    let t_shaft = st.output_torque * t_in / from_out as f64;
+                    x[sh.twist] = t_shaft / p(sh.stiffness);
+                }
+            }
         }
     }
     Ok(x)
 }
 
-/// Columns of the results: t, states, inputs, outputs, derived display
-/// quantities.
-fn columns() -> Vec<Column> {
-    let mut cols = vec![Column {
-        name: "t".into(),
-        unit: "s".into(),
-    }];
-    cols.extend(STATE_NAMES.iter().zip(STATE_UNITS).map(|(n, u)| Column {
-        name: (*n).into(),
-        unit: u.into(),
-    }));
-    cols.extend(model::INPUT_NAMES.iter().map(|n| Column {
-        name: (*n).into(),
-        unit: if *n == "throttle" {
-            "1".into()
-        } else {
-            "Pa".into()
-        },
-    }));
-    cols.extend(OUTPUT_NAMES.iter().zip(OUTPUT_UNITS).map(|(n, u)| Column {
-        name: (*n).into(),
-        unit: u.into(),
-    }));
-    for (n, u) in [
-        ("rpm_in", "rpm"),
-        ("rpm_out", "rpm"),
-        ("v_kmh", "km/h"),
-        ("gear", "1"),
-    ] {
-        cols.push(Column {
-            name: n.into(),
-            unit: u.into(),
-        });
-    }
-    cols
+/// The model with the scenario's input profiles: the system the integrator
+/// sees.
+pub struct Plant<'m, M> {
+    model: &'m M,
+    n: usize,
+    /// One profile per model input, in input order (SI units).
+    pub profiles: Vec<Profile>,
 }
 
-/// A shift in progress.
+impl<M: Model> Plant<'_, M> {
+    #[inline]
+    fn inputs(&self, t: f64, u: &mut [f64; MAX_INPUTS], du: &mut [f64; MAX_INPUTS]) -> usize {
+        for (k, p) in self.profiles.iter().enumerate() {
+            (u[k], du[k]) = p.eval(t);
+        }
+        self.profiles.len()
+    }
+}
+
+impl<M: Model> DynSystem for Plant<'_, M> {
+    fn dim(&self) -> usize {
+        self.n
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let (mut u, mut du) = ([0.0; MAX_INPUTS], [0.0; MAX_INPUTS]);
+        let m = self.inputs(t, &mut u, &mut du);
+        self.model.rhs(t, x, &u[..m], &du[..m], dx);
+    }
+
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) {
+        let (mut u, mut du) = ([0.0; MAX_INPUTS], [0.0; MAX_INPUTS]);
+        let m = self.inputs(t, &mut u, &mut du);
+        self.model.jacobian(t, x, &u[..m], &du[..m], jac);
+    }
+
+    fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
+        let (mut u, mut du) = ([0.0; MAX_INPUTS], [0.0; MAX_INPUTS]);
+        let m = self.inputs(t, &mut u, &mut du);
+        self.model.dfdt(t, x, &u[..m], &du[..m], ft);
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.profiles
+            .iter()
+            .filter_map(|p| p.next_breakpoint(t))
+            .min_by(f64::total_cmp)
+    }
+}
+
+/// Gear name as a number for the `gear` column: its numeric name, −1 for a
+/// name starting with `R` (reverse), otherwise its place among the forward
+/// gears (1 = lowest).
+fn gear_numbers(table: &GearTable) -> Vec<f64> {
+    let forward = table.forward();
+    table
+        .names
+        .iter()
+        .enumerate()
+        .map(|(g, name)| {
+            if let Ok(v) = name.parse::<f64>() {
+                v
+            } else if name.starts_with('R') {
+                -1.0
+            } else {
+                forward
+                    .iter()
+                    .position(|&f| f == g)
+                    .map_or(f64::NAN, |p| (p + 1) as f64)
+            }
+        })
+        .collect()
+}
+
+/// A shift step in progress.
 #[derive(Clone, Debug)]
-struct Shift {
-    from: String,
-    to: String,
-    on_coming: usize,
+struct Active {
+    step: ShiftStep,
     start: f64,
+    ramp_end: f64,
 }
 
 /// The observer: samples, lock detection, the shift controller.
-struct Recorder<'a> {
-    topo: &'a Topology,
-    scenario: &'a Scenario,
-    controller: Option<&'a Controller>,
-    /// A copy of the system for computing outputs at samples (inputs kept in
-    /// step with the controller's changes).
-    mirror: Model,
+struct Recorder<'a, M> {
+    model: &'a M,
+    info: &'a Info,
+    table: &'a GearTable,
+    plan: Option<&'a ControllerPlan>,
+    /// The input profiles, kept in step with the controller's changes (for
+    /// the outputs at samples).
+    profiles: Vec<Profile>,
     sample_interval: f64,
+    duration: f64,
     data: Vec<Vec<f64>>,
     events: Vec<Event>,
     locked: Vec<bool>,
-    gear: Option<String>,
-    shift: Option<Shift>,
+    gear: Option<usize>,
+    gear_numbers: Vec<f64>,
+    shift: Option<Active>,
+    queue: VecDeque<ShiftStep>,
+    next_command: usize,
     last_shift_end: f64,
     reached_100: bool,
     progress: &'a mut dyn FnMut(f64),
     last_progress: f64,
-    /// Output indices of (slip, clamp force) per shift element, looked up
-    /// once rather than at every sample.
-    slip_force: Vec<Option<(usize, usize)>>,
+    out: Vec<f64>,
+    u: Vec<f64>,
+    du: Vec<f64>,
 }
 
-/// Gear name as a number for the `gear` column (R = −1, unknown = NaN).
-fn gear_number(gear: &Option<String>) -> f64 {
-    match gear.as_deref() {
-        Some("R") => -1.0,
-        Some(g) => g.parse().unwrap_or(f64::NAN),
-        None => f64::NAN,
-    }
-}
-
-impl Recorder<'_> {
-    fn slip_and_force(&self, out: &[f64], e: usize) -> (f64, f64) {
-        match self.slip_force[e] {
-            Some((s, f)) => (out[s], out[f]),
-            None => (f64::NAN, 0.0),
+impl<M: Model> Recorder<'_, M> {
+    fn outputs(&mut self, t: f64, x: &[f64]) {
+        for (k, p) in self.profiles.iter().enumerate() {
+            (self.u[k], self.du[k]) = p.eval(t);
         }
+        self.model.outputs(t, x, &self.u, &self.du, &mut self.out);
+    }
+
+    fn gear_locked(&self, g: usize) -> bool {
+        self.table.elements[g].iter().all(|&e| self.locked[e])
+    }
+
+    fn element_names(&self, v: &[usize]) -> String {
+        v.iter()
+            .map(|&e| self.info.elements[e].name.as_str())
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    fn start_step(&mut self, t: f64, x: &[f64], step: ShiftStep, sys: &mut Plant<'_, M>) {
+        let Some(plan) = self.plan else { return };
+        let (off, on) = if step.upshift {
+            &plan.up_ramps
+        } else {
+            &plan.down_ramps
+        };
+        let shifted = |pts: &[[f64; 2]]| -> Vec<(f64, f64)> {
+            pts.iter().map(|p| (t + p[0], p[1] * BAR)).collect()
+        };
+        for &e in &step.off {
+            sys.profiles[self.info.elements[e].command].rebase(t, &shifted(off));
+        }
+        for &e in &step.on {
+            sys.profiles[self.info.elements[e].command].rebase(t, &shifted(on));
+        }
+        self.profiles.clone_from(&sys.profiles);
+        let ramp_end = on
+            .last()
+            .map_or(0.0, |p| p[0])
+            .max(off.last().map_or(0.0, |p| p[0]));
+        let rpm = x[self.info.speed(self.info.input_member)] / RPM;
+        let (from, to) = (&self.table.names[step.from], &self.table.names[step.to]);
+        self.events.push(Event {
+            t,
+            kind: "shift_start".into(),
+            subject: to.clone(),
+            detail: format!(
+                "shift {from} → {to}: {} off, {} on at {rpm:.0} rpm",
+                self.element_names(&step.off),
+                self.element_names(&step.on)
+            ),
+        });
+        self.shift = Some(Active {
+            step,
+            start: t,
+            ramp_end,
+        });
+    }
+
+    /// Where the controller wants to go now, if anywhere.
+    fn target(&mut self, t: f64, x: &[f64], gear: usize) -> Option<usize> {
+        let plan = self.plan?;
+        if !plan.commands.is_empty() {
+            let mut target = None;
+            while let Some(&(tc, g)) = plan.commands.get(self.next_command) {
+                if tc > t + 1e-12 {
+                    break;
+                }
+                target = Some(g);
+                self.next_command += 1;
+            }
+            return target.filter(|&g| g != gear);
+        }
+        let pos = plan.order.iter().position(|&g| g == gear)?;
+        if t < self.last_shift_end + plan.settle || !self.gear_locked(gear) {
+            return None;
+        }
+        let w_in = x[self.info.speed(self.info.input_member)];
+        let w_out = x[self.info.speed(self.info.output_member)];
+        if pos < plan.top && (w_in >= plan.up_in[pos] || w_out >= plan.up_out[pos]) {
+            return Some(plan.order[pos + 1]);
+        }
+        if pos > 0 && (w_in < plan.down_in[pos - 1] || w_out < plan.down_out[pos - 1]) {
+            return Some(plan.order[pos - 1]);
+        }
+        None
     }
 }
 
-impl Observer<Model, N> for Recorder<'_> {
+impl<'m, M: Model> DynObserver<Plant<'m, M>> for Recorder<'_, M> {
     fn sample_time(&self, t0: f64, k: usize) -> Option<f64> {
         Some(t0 + k as f64 * self.sample_interval)
     }
 
-    fn on_sample(&mut self, t: f64, x: &[f64; N]) {
-        let outputs = self.mirror.outputs(t, x).to_array();
-        let mut u = [0.0; M];
-        let mut du = [0.0; M];
-        orrery_runtime::InputSignals::eval(&self.mirror.inputs, t, &mut u, &mut du);
-        let mut row = Vec::with_capacity(self.data.len());
-        row.push(t);
-        row.extend_from_slice(x);
-        row.extend_from_slice(&u);
-        row.extend_from_slice(&outputs);
-        let rpm = 30.0 / std::f64::consts::PI;
-        row.push(x[model::state::omega_in] * rpm);
-        row.push(x[model::state::omega_c3b4] * rpm);
-        row.push(x[model::state::v_vehicle] * KMH);
-        row.push(gear_number(&self.gear));
-        for (col, v) in self.data.iter_mut().zip(row) {
-            col.push(v);
+    fn on_sample(&mut self, t: f64, x: &[f64]) {
+        self.outputs(t, x);
+        let info = self.info;
+        let mut c = 0;
+        let mut push = |data: &mut Vec<Vec<f64>>, v: f64| {
+            data[c].push(v);
+            c += 1;
+        };
+        push(&mut self.data, t);
+        for &v in x {
+            push(&mut self.data, v);
         }
+        for &v in &self.u {
+            push(&mut self.data, v);
+        }
+        for &v in &self.out {
+            push(&mut self.data, v);
+        }
+        push(&mut self.data, x[info.speed(info.input_member)] / RPM);
+        push(&mut self.data, x[info.speed(info.output_member)] / RPM);
+        if let Some(veh) = &info.vehicle {
+            push(&mut self.data, x[veh.velocity] * KMH);
+        }
+        let g = self.gear.map_or(f64::NAN, |g| self.gear_numbers[g]);
+        push(&mut self.data, g);
         // Lock / unlock events.
-        for e in 0..self.topo.shift_elements.len() {
-            let (slip, force) = self.slip_and_force(&outputs, e);
-            let name = self.topo.shift_elements[e].name.clone();
-            let locked_now = if self.locked[e] {
+        for (i, e) in info.elements.iter().enumerate() {
+            let (slip, force) = (self.out[e.slip], self.out[e.clamp_force]);
+            let locked_now = if self.locked[i] {
                 force > 0.0 && slip.abs() < 2.0 * LOCK_SLIP
             } else {
                 force > 0.0 && slip.abs() < LOCK_SLIP
             };
-            if locked_now != self.locked[e] && t > 0.0 {
+            if locked_now != self.locked[i] && t > 0.0 {
                 let kind = if locked_now { "lock" } else { "unlock" };
                 self.events.push(Event {
                     t,
                     kind: kind.into(),
-                    subject: name.clone(),
-                    detail: format!("{name} {kind}s (|slip| = {:.3} rad/s)", slip.abs()),
+                    subject: e.name.clone(),
+                    detail: format!("{} {kind}s (|slip| = {:.3} rad/s)", e.name, slip.abs()),
                 });
             }
-            self.locked[e] = locked_now;
+            self.locked[i] = locked_now;
         }
-        let v = x[model::state::v_vehicle];
-        if !self.reached_100 && v * KMH >= 100.0 {
-            self.reached_100 = true;
-            self.events.push(Event {
-                t,
-                kind: "0-100 km/h".into(),
-                subject: String::new(),
-                detail: format!("100 km/h reached at t = {t:.2} s"),
-            });
+        if let Some(veh) = &info.vehicle {
+            if !self.reached_100 && x[veh.velocity] * KMH >= 100.0 {
+                self.reached_100 = true;
+                self.events.push(Event {
+                    t,
+                    kind: "0-100 km/h".into(),
+                    subject: String::new(),
+                    detail: format!("100 km/h reached at t = {t:.2} s"),
+                });
+            }
         }
-        if t - self.last_progress >= 0.05 * self.scenario.duration.min(2.0) {
+        if t - self.last_progress >= 0.05 * self.duration.min(2.0) {
             self.last_progress = t;
             (self.progress)(t);
         }
     }
 
     fn control_period(&self) -> Option<f64> {
-        self.controller.map(|c| c.period)
+        self.plan.map(|c| c.period)
     }
 
-    fn on_control(&mut self, t: f64, x: &[f64; N], sys: &mut Model) {
-        let Some(c) = self.controller else { return };
-        let outputs = self.mirror.outputs(t, x).to_array();
-        if let Some(shift) = self.shift.clone() {
-            // The shift ends when the on-coming element has locked, or when
-            // its ramp is over.
-            let (slip, force) = self.slip_and_force(&outputs, shift.on_coming);
-            let ramp_end = c.on_coming.last().map_or(0.0, |p| p[0]);
-            if (force > 0.0 && slip.abs() < LOCK_SLIP) || t >= shift.start + ramp_end {
+    fn on_control(&mut self, t: f64, x: &[f64], sys: &mut Plant<'m, M>) {
+        if self.plan.is_none() {
+            return;
+        }
+        if let Some(active) = self.shift.clone() {
+            // The step ends when its on-coming element has locked (or, for a
+            // pure release, its off-going one has let go), or when its ramps
+            // are over.
+            self.outputs(t, x);
+            let done = match active.step.on.first() {
+                Some(&e) => {
+                    let el = &self.info.elements[e];
+                    self.out[el.clamp_force] > 0.0 && self.out[el.slip].abs() < LOCK_SLIP
+                }
+                None => active.step.off.iter().all(|&e| {
+                    self.out[self.info.elements[e].clamp_force] <= 0.0
+                }),
+            };
+            if done || t >= active.start + active.ramp_end {
+                let (from, to) = (
+                    self.table.names[active.step.from].clone(),
+                    self.table.names[active.step.to].clone(),
+                );
                 self.events.push(Event {
                     t,
                     kind: "shift_end".into(),
-                    subject: shift.to.clone(),
-                    detail: format!("shift {} → {} ends", shift.from, shift.to),
+                    subject: to.clone(),
+                    detail: format!("shift {from} → {to} ends"),
                 });
                 self.events.push(Event {
                     t,
                     kind: "gear".into(),
-                    subject: shift.to.clone(),
-                    detail: format!("in gear {}", shift.to),
+                    subject: to.clone(),
+                    detail: format!("in gear {to}"),
                 });
-                self.gear = Some(shift.to);
+                self.gear = Some(active.step.to);
                 self.shift = None;
                 self.last_shift_end = t;
             }
             return;
         }
-        let Some(gear) = self.gear.clone() else {
-            return;
-        };
-        let rpm = x[model::state::omega_in] * 30.0 / std::f64::consts::PI;
-        let pos = c.order.iter().position(|g| *g == gear);
-        let top = c.order.iter().position(|g| *g == c.top_gear);
-        let (Some(pos), Some(top)) = (pos, top) else {
-            return;
-        };
-        // Wait until any launch element has locked: every element of the
-        // current gear holds.
-        let all_locked =
-            gear_elements(self.topo, &gear).is_some_and(|els| els.iter().all(|&e| self.locked[e]));
-        if pos >= top
-            || rpm < c.upshift_rpm.at(pos)
-            || t < self.last_shift_end + c.settle
-            || !all_locked
-        {
+        let Some(gear) = self.gear else { return };
+        if let Some(step) = self.queue.front().cloned() {
+            // The next step of a sequence, once the intermediate gear holds.
+            if self.gear_locked(gear) {
+                self.queue.pop_front();
+                self.start_step(t, x, step, sys);
+            }
             return;
         }
-        let next = c.order[pos + 1].clone();
-        let (Some(now_els), Some(next_els)) = (
-            gear_elements(self.topo, &gear),
-            gear_elements(self.topo, &next),
-        ) else {
+        let Some(target) = self.target(t, x, gear) else {
             return;
         };
-        let off: Vec<usize> = now_els
-            .iter()
-            .copied()
-            .filter(|e| !next_els.contains(e))
-            .collect();
-        let on: Vec<usize> = next_els
-            .iter()
-            .copied()
-            .filter(|e| !now_els.contains(e))
-            .collect();
-        let shifted = |pts: &[[f64; 2]]| -> Vec<(f64, f64)> {
-            pts.iter().map(|p| (t + p[0], p[1] * 1e5)).collect()
+        let Ok(steps) = plan::plan_shift(self.table, gear, target) else {
+            return;
         };
-        for &e in &off {
-            sys.inputs.profiles[1 + e].rebase(t, &shifted(&c.off_going));
+        let mut steps: VecDeque<ShiftStep> = steps.into();
+        if let Some(first) = steps.pop_front() {
+            self.queue = steps;
+            self.start_step(t, x, first, sys);
         }
-        for &e in &on {
-            sys.inputs.profiles[1 + e].rebase(t, &shifted(&c.on_coming));
-        }
-        self.mirror.inputs = sys.inputs.clone();
-        let name = |v: &[usize]| {
-            v.iter()
-                .map(|&e| self.topo.shift_elements[e].name.clone())
-                .collect::<Vec<_>>()
-                .join(" ")
-        };
-        self.events.push(Event {
-            t,
-            kind: "shift_start".into(),
-            subject: next.clone(),
-            detail: format!(
-                "shift {gear} → {next}: {} off, {} on at {rpm:.0} rpm",
-                name(&off),
-                name(&on)
-            ),
-        });
-        self.shift = Some(Shift {
-            from: gear,
-            to: next,
-            on_coming: on.first().copied().unwrap_or(0),
-            start: t,
-        });
     }
 }
 
-/// Runs a scenario on the built-in nine-speed model. `progress` is called
-/// with the simulated time now and then (for a progress bar).
-pub fn simulate(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<Results, SimError> {
-    let (topo, kinds) = topology_and_kinds();
-    let topo = &topo;
-    let inputs = build_inputs(topo, scenario)?;
-    let mut sys = NineSpeedAudit::new(inputs);
-    let mut x = initial_state(topo, scenario, &sys)?;
-    let method = match scenario.solver.method.as_str() {
+/// Columns of the results and their layout: t, states, inputs, outputs,
+/// then the derived display quantities `rpm_in`, `rpm_out`, `v_kmh` (with
+/// a vehicle) and `gear`.
+fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
+    let col = |name: &str, unit: &str| Column {
+        name: name.to_string(),
+        unit: unit.to_string(),
+    };
+    let mut cols = vec![col("t", "s")];
+    cols.extend(info.states.iter().map(|s| col(&s.0, s.1)));
+    cols.extend(info.inputs.iter().map(|s| col(&s.0, s.1)));
+    cols.extend(info.outputs.iter().map(|s| col(&s.0, s.1)));
+    let state = |i: usize| 1 + i;
+    let input = |i: usize| 1 + info.states.len() + i;
+    let output = |i: usize| 1 + info.states.len() + info.inputs.len() + i;
+    cols.push(col("rpm_in", "rpm"));
+    cols.push(col("rpm_out", "rpm"));
+    if info.vehicle.is_some() {
+        cols.push(col("v_kmh", "km/h"));
+    }
+    cols.push(col("gear", "1"));
+    let layout = Layout {
+        input_speed: state(info.speed(info.input_member)),
+        input_member: info.members[info.input_member].0.clone(),
+        output_speed: state(info.speed(info.output_member)),
+        output_member: info.members[info.output_member].0.clone(),
+        member_speeds: info
+            .members
+            .iter()
+            .map(|m| (m.0.clone(), state(m.1)))
+            .collect(),
+        vehicle_velocity: info.vehicle.as_ref().map(|v| state(v.velocity)),
+        gear: cols.len() - 1,
+        engine_torque: info.engine.map(|e| output(e.1)),
+        elements: info
+            .elements
+            .iter()
+            .map(|e| ElementColumns {
+                name: e.name.clone(),
+                brake: e.from.is_none(),
+                command: input(e.command),
+                pressure: state(e.pressure),
+                slip: output(e.slip),
+                friction_coefficient: output(e.mu),
+                torque: output(e.torque),
+                power: output(e.power),
+            })
+            .collect(),
+        gear_sets: info
+            .gear_sets
+            .iter()
+            .map(|g| GearSetColumns {
+                name: g.name.clone(),
+                powers: g.powers.map(output),
+                torques: g.torques.map(output),
+            })
+            .collect(),
+        gear_ratios: table
+            .names
+            .iter()
+            .zip(&table.ratios)
+            .filter_map(|(n, r)| r.map(|r| (n.clone(), r)))
+            .collect(),
+    };
+    (cols, layout)
+}
+
+fn method(name: &str) -> Method {
+    match name {
         "rodas5p" => Method::Rodas5P,
         "ros34pw2" => Method::Ros34Pw2,
         _ => Method::Rodas4,
-    };
-    let rtol = [scenario.solver.rtol; N];
-    let atol: [f64; N] = std::array::from_fn(|i| scenario.solver.atol * atol_scale(kinds[i]));
-    let opts = Options::new(method)
+    }
+}
+
+/// Runs `scenario` on `model`. `progress` is called with the simulated time
+/// now and then (for a progress bar).
+///
+/// The scenario is checked against the model first: unknown elements,
+/// gears or inputs, a gear change the table cannot make and inconsistent
+/// initial speeds are [`SimError::Scenario`] errors naming the key and the
+/// model's names.
+pub fn simulate<M: Model>(
+    model: &M,
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Results, SimError> {
+    let info = info_of(model)?;
+    let topo = topology_of(&info.source, &info.name)?;
+    info.check_against(&topo).map_err(|message| SimError::Model {
+        model: info.name.clone(),
+        message,
+    })?;
+    let table = GearTable::new(&topo);
+    if info.inputs.len() > MAX_INPUTS {
+        return Err(SimError::Model {
+            model: info.name.clone(),
+            message: format!(
+                "{} inputs; the simulator takes at most {MAX_INPUTS}",
+                info.inputs.len()
+            ),
+        });
+    }
+    let resolved = Resolver {
+        sc: scenario,
+        info: &info,
+        table: &table,
+    }
+    .resolve(&topo)?;
+    let mut x = initial_state(model, &info, &topo, scenario, &resolved)?;
+    let n = info.states.len();
+    let rtol = vec![scenario.solver.rtol; n];
+    let atol: Vec<f64> = info
+        .states
+        .iter()
+        .map(|s| scenario.solver.atol * atol_scale(s.2))
+        .collect();
+    let opts = DynOptions::new(method(&scenario.solver.method))
         .with_tol_per_component(rtol, atol)
         .with_h0(1e-6)
         .with_max_steps(50_000_000);
     let integration_error = |e: orrery_runtime::Error| SimError::Integration {
         scenario: scenario.name.clone(),
-        message: match e.index() {
-            Some(i) if i < N => format!("{e} (state `{}`)", STATE_NAMES[i]),
-            _ => e.to_string(),
-        },
+        t: e.time(),
+        state: e
+            .index()
+            .and_then(|i| info.states.get(i))
+            .map(|s| s.0.clone()),
+        source: e,
     };
-    let mut integrator = Integrator::new(opts).map_err(integration_error)?;
-    let cols = columns();
-    let gear = scenario.initial.gear.clone();
-    if let Some(g) = &gear {
-        if gear_elements(topo, g).is_none() {
-            return Err(SimError::Scenario {
-                scenario: scenario.name.clone(),
-                message: format!(
-                    "unknown gear `{g}`; the shift matrix has {}",
-                    topo.gears
-                        .iter()
-                        .map(|g| g.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            });
-        }
+    let mut integrator = DynIntegrator::new(opts).map_err(integration_error)?;
+    let (cols, layout) = columns(&info, &table);
+    let mut sys = Plant {
+        model,
+        n,
+        profiles: resolved.profiles.clone(),
+    };
+    let mut locked = vec![false; info.elements.len()];
+    // Elements engaged at the start count as locked from t = 0.
+    for &e in &resolved.engaged {
+        locked[e] = true;
     }
-    if let Some(c) = &scenario.controller {
-        for g in &c.order {
-            if gear_elements(topo, g).is_none() {
-                return Err(SimError::Scenario {
-                    scenario: scenario.name.clone(),
-                    message: format!("key `controller.order`: unknown gear `{g}`"),
-                });
-            }
-        }
-    }
-    let output = |name: String| OUTPUT_NAMES.iter().position(|n| *n == name);
-    let slip_force = topo
-        .shift_elements
-        .iter()
-        .map(|se| output(format!("slip_{}", se.name)).zip(output(format!("F_N_{}", se.name))))
-        .collect();
     let mut rec = Recorder {
-        slip_force,
-        topo,
-        scenario,
-        controller: scenario.controller.as_ref(),
-        mirror: sys.clone(),
+        model,
+        info: &info,
+        table: &table,
+        plan: resolved.controller.as_ref(),
+        profiles: resolved.profiles.clone(),
         sample_interval: scenario.sample_interval,
+        duration: scenario.duration,
         data: vec![Vec::new(); cols.len()],
         events: Vec::new(),
-        locked: vec![false; topo.shift_elements.len()],
-        gear,
+        locked,
+        gear: resolved.gear,
+        gear_numbers: gear_numbers(&table),
         shift: None,
+        queue: VecDeque::new(),
+        next_command: 0,
         last_shift_end: f64::NEG_INFINITY,
         reached_100: false,
         progress,
         last_progress: 0.0,
+        out: vec![0.0; info.outputs.len()],
+        u: vec![0.0; info.inputs.len()],
+        du: vec![0.0; info.inputs.len()],
     };
-    // Elements engaged at the start count as locked from t = 0.
-    for name in &scenario.initial.engaged {
-        if let Some(e) = topo.shift_element(name) {
-            rec.locked[e] = true;
-        }
-    }
     let started = Instant::now();
     let stats = integrator
         .integrate(&mut sys, 0.0, &mut x, scenario.duration, &mut rec)
@@ -629,7 +1083,7 @@ pub fn simulate(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<Re
     events.sort_by(|a, b| a.t.total_cmp(&b.t));
     Ok(Results {
         scenario: scenario.name.clone(),
-        model: "NineSpeed".into(),
+        model: info.name.clone(),
         columns: cols,
         data: rec.data,
         events,
@@ -642,6 +1096,100 @@ pub fn simulate(scenario: &Scenario, progress: &mut dyn FnMut(f64)) -> Result<Re
             lu_decomps: stats.lu_decomps,
             wall_time_s: wall,
         },
-        layout: Default::default(),
+        layout,
+    })
+}
+
+/// The energy balance of a run of an audit model (paper eq. (4)'s bookkeeping):
+/// the engine work W_engine against the change of the stored energy (kinetic
+/// energy of every member, wheel and the vehicle body from the
+/// description's inertias and mass; elastic energy of every gear-set and
+/// shaft spring from its stiffness) and the dissipation of every channel.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct EnergyAudit {
+    /// Work of the engine, J.
+    pub engine_work_j: f64,
+    /// Change of the kinetic energy, J.
+    pub kinetic_change_j: f64,
+    /// Change of the elastic energy, J.
+    pub spring_change_j: f64,
+    /// Work of every other audit channel (state name, J).
+    pub dissipated_j: Vec<(String, f64)>,
+    /// W_engine − ΔE_kin − ΔE_spring − Σ dissipation, J.
+    pub residual_j: f64,
+    /// |residual| / |W_engine|.
+    pub relative_residual: f64,
+}
+
+/// The energy audit of `results` (a run of `model`), or `None` if the model
+/// is not an audit variant (it has no engine-work quadrature).
+pub fn energy_audit<M: Model>(model: &M, results: &Results) -> Option<EnergyAudit> {
+    let info = Info::new(&model.description()).ok()?;
+    let engine_state = info
+        .audit
+        .iter()
+        .find(|a| a.0 == AuditChannel::Engine)?
+        .1;
+    if results.is_empty() {
+        return None;
+    }
+    let (k0, k1) = (0, results.len() - 1);
+    let x = |i: usize, k: usize| results.data[1 + i][k];
+    let p = |id| model.param(id);
+    let kinetic = |k: usize| -> f64 {
+        let mut e: f64 = info
+            .members
+            .iter()
+            .filter(|m| matches!(m.3, MemberRole::Input | MemberRole::Output | MemberRole::Inner))
+            .map(|m| 0.5 * p(m.2) * x(m.1, k).powi(2))
+            .sum();
+        if let Some(v) = &info.vehicle {
+            e += v
+                .wheels
+                .iter()
+                .map(|w| 0.5 * p(w.inertia) * x(w.speed, k).powi(2))
+                .sum::<f64>();
+            e += 0.5 * p(v.mass) * x(v.velocity, k).powi(2);
+        }
+        e
+    };
+    let spring = |k: usize| -> f64 {
+        let mut e: f64 = info
+            .gear_sets
+            .iter()
+            .map(|g| 0.5 * p(g.stiffness) * x(g.twist, k).powi(2))
+            .sum();
+        if let Some(v) = &info.vehicle {
+            e += v
+                .shafts
+                .iter()
+                .map(|s| 0.5 * p(s.stiffness) * x(s.twist, k).powi(2))
+                .sum::<f64>();
+        }
+        e
+    };
+    let delta = |i: usize| x(i, k1) - x(i, k0);
+    let engine = delta(engine_state);
+    let dissipated: Vec<(String, f64)> = info
+        .audit
+        .iter()
+        .filter(|a| a.0 != AuditChannel::Engine)
+        .map(|a| (info.states[a.1].0.clone(), delta(a.1)))
+        .collect();
+    let kinetic_change = kinetic(k1) - kinetic(k0);
+    let spring_change = spring(k1) - spring(k0);
+    let residual =
+        engine - kinetic_change - spring_change - dissipated.iter().map(|d| d.1).sum::<f64>();
+    Some(EnergyAudit {
+        engine_work_j: engine,
+        kinetic_change_j: kinetic_change,
+        spring_change_j: spring_change,
+        dissipated_j: dissipated,
+        residual_j: residual,
+        relative_residual: if engine != 0.0 {
+            (residual / engine).abs()
+        } else {
+            residual.abs()
+        },
     })
 }

@@ -2,19 +2,35 @@
 //! shift schedule) and how the run is integrated. Shipped scenarios live in
 //! `scenarios/*.toml` and are embedded, so `--scenario take-off` works from
 //! any directory; a user's own file is read the same way.
+//!
+//! A scenario names the model's shift elements, gears and inputs; it is
+//! checked against a model when it is run (`orrery::sim::simulate`), and
+//! every name that does not fit is an error listing the model's names. The
+//! `run-up` scenario is generated for any model from its gears table
+//! ([`Scenario::run_up`]).
 
+use super::plan::{self, GearTable, RPM};
+use orrery_compiler::topology::Topology;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
-/// The scenarios shipped with orrery: (name, TOML text).
-pub const BUILT_IN: [(&str, &str); 3] = [
+/// The scenarios shipped with orrery: (name, TOML text). The first three are
+/// the nine-speed vehicle's; `simpson-1-2-3` is the Simpson rig's.
+pub const BUILT_IN: [(&str, &str); 4] = [
     ("take-off", include_str!("../../scenarios/take-off.toml")),
     ("shift-4-5", include_str!("../../scenarios/shift-4-5.toml")),
     (
         "full-throttle",
         include_str!("../../scenarios/full-throttle.toml"),
     ),
+    (
+        "simpson-1-2-3",
+        include_str!("../../scenarios/simpson-1-2-3.toml"),
+    ),
 ];
+
+/// The name of the scenario generated for any model ([`Scenario::run_up`]).
+pub const RUN_UP: &str = "run-up";
 
 /// A scenario file that could not be used: which file, which key, what was
 /// expected.
@@ -54,6 +70,11 @@ pub struct Scenario {
     /// initially, which hold their initial pressure unless named.
     #[serde(default)]
     pub pressure: BTreeMap<String, Vec<[f64; 2]>>,
+    /// Profiles of any model input by its name (`throttle`, `p_cmd_C1`, …):
+    /// [time s, value in the input's SI unit]. Overrides `throttle` and
+    /// `pressure` for the inputs it names.
+    #[serde(default)]
+    pub inputs: BTreeMap<String, Vec<[f64; 2]>>,
     /// An automatic shift controller (optional).
     pub controller: Option<Controller>,
 }
@@ -95,23 +116,27 @@ fn default_rtol() -> f64 {
     1e-6
 }
 
-/// The initial state: a gear's kinematics at an engine speed, or with the
-/// vehicle rolling at a speed.
-#[derive(Clone, Debug, Deserialize)]
+/// The initial state: the member speeds that the engaged elements and the
+/// gear sets allow, fixed by an input speed and/or an output (or vehicle)
+/// speed; the output (vehicle) is at rest unless one of them says otherwise.
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Initial {
-    /// Shift elements engaged (locked at their initial pressure) at t = 0.
-    pub engaged: Vec<String>,
+    /// Shift elements engaged (locked at their initial pressure) at t = 0;
+    /// default: the elements of `gear`.
+    pub engaged: Option<Vec<String>>,
     /// Initial pressure of the engaged elements, bar.
     #[serde(default = "default_engaged_pressure")]
     pub engaged_pressure_bar: f64,
-    /// Engine speed, rpm (used when the engaged elements leave the input free
-    /// relative to the output, as at take-off).
-    pub engine_rpm: Option<f64>,
-    /// Vehicle speed, km/h.
-    #[serde(default)]
-    pub vehicle_kmh: f64,
-    /// Gear the controller starts in (`1`, `4`, …), if a controller runs.
+    /// Input (engine) speed, rpm. `engine_rpm` is the same key.
+    #[serde(alias = "engine_rpm")]
+    pub input_rpm: Option<f64>,
+    /// Speed of the (first) output member, rpm.
+    pub output_rpm: Option<f64>,
+    /// Vehicle speed, km/h (models with a vehicle).
+    pub vehicle_kmh: Option<f64>,
+    /// The gear of the table the gearbox is in (`1`, `4`, …): the engaged
+    /// elements when `engaged` is not given, and where a controller starts.
     pub gear: Option<String>,
 }
 
@@ -119,50 +144,118 @@ fn default_engaged_pressure() -> f64 {
     20.0
 }
 
-/// Upshift controller: called every `period`, it shifts up one gear when the
-/// engine passes `upshift_rpm`, overlapping the off-going and on-coming
-/// elements (torque phase) and then raising the on-coming one to full
-/// pressure (inertia phase).
-#[derive(Clone, Debug, Deserialize)]
+/// Shift controller derived from the model's gears table: called every
+/// `period`, it changes gear along `order` by a speed schedule (upshifts
+/// when the input or output speed passes `upshift_rpm` /
+/// `upshift_output_rpm`, downshifts when it falls below `downshift_rpm` /
+/// `downshift_output_rpm`), or at the times of `command`. Each change
+/// releases the off-going and applies the on-coming elements the table
+/// implies (a change that swaps several elements goes through intermediate
+/// gears). Upshifts overlap the two (torque phase) and then raise the
+/// on-coming one to full pressure (inertia phase); downshifts (coast or
+/// kick-down) use the downshift ramps.
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Controller {
     /// Control period, s.
     #[serde(default = "default_period")]
     pub period: f64,
-    /// Engine speed that triggers an upshift, rpm: one number for every
-    /// gear, or one per upshift (`order[i]` → `order[i+1]`).
-    pub upshift_rpm: UpshiftRpm,
-    /// Highest gear to shift into.
-    pub top_gear: String,
-    /// Gear order, lowest first (the shift matrix's forward gears).
-    pub order: Vec<String>,
-    /// Off-going pressure ramp relative to the shift start: [s, bar].
+    /// Run up through every forward gear: `order` defaults to the table's
+    /// forward gears by ratio, `top_gear` to the last of them, and the
+    /// upshift speeds to defaults from the model's ratios and engine
+    /// (`orrery::sim::plan::default_upshift_speeds`).
+    #[serde(default)]
+    pub run_up: bool,
+    /// Input speed that triggers an upshift, rpm: one number for every
+    /// gear pair, or one per pair (`order[i]` → `order[i+1]`).
+    pub upshift_rpm: Option<UpshiftRpm>,
+    /// Output speed that triggers an upshift, rpm (instead of
+    /// `upshift_rpm`).
+    pub upshift_output_rpm: Option<UpshiftRpm>,
+    /// Input speed below which the controller shifts down from `order[i+1]`
+    /// to `order[i]`, rpm (coast or kick-down).
+    pub downshift_rpm: Option<UpshiftRpm>,
+    /// Output speed below which the controller shifts down, rpm.
+    pub downshift_output_rpm: Option<UpshiftRpm>,
+    /// Highest gear to shift into (default: the last of `order`).
+    pub top_gear: Option<String>,
+    /// Gear order, lowest first (default: the table's forward gears by
+    /// ratio).
+    pub order: Option<Vec<String>>,
+    /// Off-going pressure ramp of an upshift, relative to its start: [s, bar].
+    #[serde(default = "default_off_going")]
     pub off_going: Vec<[f64; 2]>,
-    /// On-coming pressure ramp relative to the shift start: [s, bar].
+    /// On-coming pressure ramp of an upshift, relative to its start: [s, bar].
+    #[serde(default = "default_on_coming")]
     pub on_coming: Vec<[f64; 2]>,
-    /// No upshift within this time after the previous one ended, s.
+    /// Off-going ramp of a downshift: released first, so the input can speed
+    /// up towards the lower gear.
+    #[serde(default = "default_down_off_going")]
+    pub down_off_going: Vec<[f64; 2]>,
+    /// On-coming ramp of a downshift.
+    #[serde(default = "default_down_on_coming")]
+    pub down_on_coming: Vec<[f64; 2]>,
+    /// No scheduled shift within this time after the previous one ended, s.
     #[serde(default = "default_settle")]
     pub settle: f64,
+    /// Gear commands at given times (instead of a speed schedule): the
+    /// controller changes to `gear` at `t`, through intermediate gears if
+    /// the table needs them.
+    #[serde(default, rename = "command")]
+    pub commands: Vec<GearCommand>,
 }
 
-/// The upshift speeds of a [`Controller`].
+/// A gear command of a [`Controller`]: `[[controller.command]]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GearCommand {
+    /// Time, s.
+    pub t: f64,
+    /// The gear to change to.
+    pub gear: String,
+}
+
+/// The speeds of a [`Controller`]'s schedule.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(untagged)]
 pub enum UpshiftRpm {
-    /// The same engine speed for every upshift.
+    /// The same speed for every gear pair.
     One(f64),
-    /// One engine speed per upshift.
+    /// One speed per gear pair.
     PerGear(Vec<f64>),
 }
 
 impl UpshiftRpm {
-    /// The engine speed that triggers the upshift out of `order[i]`.
+    /// The speed of gear pair `i` (`order[i]` → `order[i+1]`).
     pub fn at(&self, i: usize) -> f64 {
         match self {
             UpshiftRpm::One(v) => *v,
             UpshiftRpm::PerGear(v) => v.get(i).copied().unwrap_or(f64::INFINITY),
         }
     }
+
+    fn values(&self) -> Vec<f64> {
+        match self {
+            UpshiftRpm::One(v) => vec![*v],
+            UpshiftRpm::PerGear(v) => v.clone(),
+        }
+    }
+}
+
+fn default_off_going() -> Vec<[f64; 2]> {
+    vec![[0.0, 20.0], [0.1, 6.0], [0.4, 0.0]]
+}
+
+fn default_on_coming() -> Vec<[f64; 2]> {
+    vec![[0.05, 0.0], [0.1, 2.0], [0.4, 10.0], [0.9, 20.0]]
+}
+
+fn default_down_off_going() -> Vec<[f64; 2]> {
+    vec![[0.0, 20.0], [0.05, 4.0], [0.25, 0.0]]
+}
+
+fn default_down_on_coming() -> Vec<[f64; 2]> {
+    vec![[0.1, 0.0], [0.15, 2.0], [0.4, 10.0], [0.8, 20.0]]
 }
 
 fn default_period() -> f64 {
@@ -215,46 +308,204 @@ impl Scenario {
                 self.solver.method
             ));
         }
-        if let Some(rpm) = self.initial.engine_rpm {
-            positive("initial.engine_rpm", rpm)?;
+        if let Some(rpm) = self.initial.input_rpm {
+            non_negative("initial.input_rpm", rpm)?;
         }
-        if !(self.initial.vehicle_kmh >= 0.0 && self.initial.vehicle_kmh.is_finite()) {
-            return Err("key `initial.vehicle_kmh`: expected a speed ≥ 0".into());
+        if let Some(rpm) = self.initial.output_rpm {
+            if !rpm.is_finite() {
+                return Err(format!(
+                    "key `initial.output_rpm`: expected a finite speed, found {rpm}"
+                ));
+            }
         }
+        if let Some(v) = self.initial.vehicle_kmh {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err("key `initial.vehicle_kmh`: expected a speed ≥ 0".into());
+            }
+        }
+        if self.initial.output_rpm.is_some() && self.initial.vehicle_kmh.is_some() {
+            return Err(
+                "keys `initial.output_rpm` and `initial.vehicle_kmh`: give one of them (both fix the output speed)"
+                    .into(),
+            );
+        }
+        if self.initial.engaged.is_none() && self.initial.gear.is_none() {
+            return Err(
+                "key `initial.engaged`: expected the engaged shift elements, or `initial.gear`"
+                    .into(),
+            );
+        }
+        non_negative("initial.engaged_pressure_bar", self.initial.engaged_pressure_bar)?;
         profile_points("throttle", &self.throttle, 0.0, 1.0)?;
         for (name, points) in &self.pressure {
             profile_points(&format!("pressure.{name}"), points, 0.0, 1000.0)?;
         }
+        for (name, points) in &self.inputs {
+            profile_points(&format!("inputs.{name}"), points, f64::MIN, f64::MAX)?;
+        }
         if let Some(c) = &self.controller {
             positive("controller.period", c.period)?;
-            match &c.upshift_rpm {
-                UpshiftRpm::One(v) => positive("controller.upshift_rpm", *v)?,
-                UpshiftRpm::PerGear(v) => {
-                    if v.len() + 1 != c.order.len() {
+            non_negative("controller.settle", c.settle)?;
+            let pairs = c.order.as_ref().map(|o| o.len().saturating_sub(1));
+            for (key, speeds) in [
+                ("upshift_rpm", &c.upshift_rpm),
+                ("upshift_output_rpm", &c.upshift_output_rpm),
+                ("downshift_rpm", &c.downshift_rpm),
+                ("downshift_output_rpm", &c.downshift_output_rpm),
+            ] {
+                let Some(speeds) = speeds else { continue };
+                let key = format!("controller.{key}");
+                if let (UpshiftRpm::PerGear(v), Some(pairs)) = (speeds, pairs) {
+                    if v.len() != pairs {
                         return Err(format!(
-                            "key `controller.upshift_rpm`: expected one speed per upshift ({}), found {}",
-                            c.order.len().saturating_sub(1),
+                            "key `{key}`: expected one speed per gear pair of `controller.order` ({pairs}), found {}",
                             v.len()
                         ));
                     }
-                    for &r in v {
-                        positive("controller.upshift_rpm", r)?;
-                    }
+                }
+                for r in speeds.values() {
+                    positive(&key, r)?;
                 }
             }
-            profile_points("controller.off_going", &c.off_going, 0.0, 1000.0)?;
-            profile_points("controller.on_coming", &c.on_coming, 0.0, 1000.0)?;
-            if !c.order.contains(&c.top_gear) {
-                return Err(format!(
-                    "key `controller.top_gear`: \"{}\" is not in `controller.order`",
-                    c.top_gear
-                ));
+            if c.upshift_rpm.is_some() && c.upshift_output_rpm.is_some() {
+                return Err("keys `controller.upshift_rpm` and `controller.upshift_output_rpm`: give one schedule".into());
+            }
+            if c.downshift_rpm.is_some() && c.downshift_output_rpm.is_some() {
+                return Err("keys `controller.downshift_rpm` and `controller.downshift_output_rpm`: give one schedule".into());
+            }
+            let scheduled = c.upshift_rpm.is_some()
+                || c.upshift_output_rpm.is_some()
+                || c.downshift_rpm.is_some()
+                || c.downshift_output_rpm.is_some();
+            if !c.commands.is_empty() && (scheduled || c.run_up) {
+                return Err("key `controller.command`: gear commands replace the speed schedule; leave out the `*shift_rpm` keys and `run_up`".into());
+            }
+            for (i, cmd) in c.commands.iter().enumerate() {
+                if !(cmd.t >= 0.0 && cmd.t.is_finite()) {
+                    return Err(format!(
+                        "key `controller.command`: command {} has time {}, expected a time ≥ 0",
+                        i + 1,
+                        cmd.t
+                    ));
+                }
+                if i > 0 && cmd.t < c.commands[i - 1].t {
+                    return Err(format!(
+                        "key `controller.command`: times must not decrease (command {} at {} s)",
+                        i + 1,
+                        cmd.t
+                    ));
+                }
+            }
+            for (key, ramp) in [
+                ("off_going", &c.off_going),
+                ("on_coming", &c.on_coming),
+                ("down_off_going", &c.down_off_going),
+                ("down_on_coming", &c.down_on_coming),
+            ] {
+                let key = format!("controller.{key}");
+                if ramp.is_empty() {
+                    return Err(format!("key `{key}`: expected at least one [s, bar] point"));
+                }
+                profile_points(&key, ramp, 0.0, 1000.0)?;
+            }
+            if let (Some(top), Some(order)) = (&c.top_gear, &c.order) {
+                if !order.contains(top) {
+                    return Err(format!(
+                        "key `controller.top_gear`: \"{top}\" is not in `controller.order`"
+                    ));
+                }
             }
             if self.initial.gear.is_none() {
                 return Err("key `initial.gear`: a controller needs the gear it starts in".into());
             }
         }
         Ok(())
+    }
+
+    /// The scenario that runs any model up through every forward gear of its
+    /// table at full throttle: it starts locked in the lowest forward gear at
+    /// [`plan::launch_speed`] and upshifts at the default speeds of
+    /// [`plan::default_upshift_speeds`] (the engine's power peak, or below
+    /// what the load lets a gear reach), then holds the top gear for two
+    /// seconds. Its duration is the rigid-gear estimate of
+    /// [`plan::run_up_time`] with a margin.
+    pub fn run_up(topo: &Topology) -> Result<Scenario, ScenarioError> {
+        let err = |message: String| ScenarioError {
+            file: format!("scenario `{RUN_UP}` for model `{}`", topo.name),
+            message,
+        };
+        let table = GearTable::new(topo);
+        let order = table.forward();
+        if order.is_empty() {
+            return Err(err(format!(
+                "the gears table of `{}` has no forward gear (gears: {})",
+                topo.name,
+                table.list()
+            )));
+        }
+        let start = plan::launch_speed(topo).ok_or_else(|| {
+            err(format!(
+                "model `{}` has no engine with a full-load curve to run up with",
+                topo.name
+            ))
+        })?;
+        let ups = plan::default_upshift_speeds(topo, &table, &order).map_err(err)?;
+        let controller = Controller {
+            period: default_period(),
+            run_up: true,
+            off_going: default_off_going(),
+            on_coming: default_on_coming(),
+            down_off_going: default_down_off_going(),
+            down_on_coming: default_down_on_coming(),
+            settle: 0.3,
+            ..Controller::default()
+        };
+        let per_shift = controller.on_coming.last().map_or(0.0, |p| p[0]) + controller.settle;
+        let hold = 2.0;
+        let run = plan::run_up_time(topo, &table, &order, &ups, start, per_shift).ok_or_else(|| {
+            err(format!(
+                "model `{}`: a forward gear cannot reach its upshift speed at full throttle",
+                topo.name
+            ))
+        })?;
+        let duration = (1.3 * run + hold).ceil();
+        let sample_interval = (duration / 5000.0).clamp(1e-3, 1e-2);
+        let first = table.names[order[0]].clone();
+        Ok(Scenario {
+            name: RUN_UP.into(),
+            description: format!(
+                "Full throttle from {:.0} rpm in gear {first}, upshifts through every forward gear ({}) at the default speeds",
+                start / RPM,
+                order
+                    .iter()
+                    .map(|&g| table.names[g].as_str())
+                    .collect::<Vec<_>>()
+                    .join(" → ")
+            ),
+            duration,
+            sample_interval,
+            solver: Solver::default(),
+            initial: Initial {
+                engaged: None,
+                engaged_pressure_bar: default_engaged_pressure(),
+                input_rpm: Some(start / RPM),
+                output_rpm: None,
+                vehicle_kmh: None,
+                gear: Some(first),
+            },
+            throttle: vec![[0.0, 1.0]],
+            pressure: BTreeMap::new(),
+            inputs: BTreeMap::new(),
+            controller: Some(controller),
+        })
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<(), String> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("key `{key}`: expected a number ≥ 0, found {v}"))
     }
 }
 
