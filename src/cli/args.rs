@@ -21,7 +21,8 @@ use std::path::PathBuf;
         orrery ratios models/nine_speed.gear\n  \
         orrery statics models/nine_speed.gear --json\n  \
         orrery powerflow --gear 5 --svg flow5.svg\n  \
-        orrery simulate --scenario take-off --out out/take-off"
+        orrery simulate --scenario take-off --out out/take-off\n  \
+        orrery simulate my_box.gear --scenario run-up --out out/my_box"
 )]
 pub struct Cli {
     /// What to do.
@@ -40,7 +41,7 @@ pub enum Command {
     Statics(StaticsArgs),
     /// Compile a model and report every mistake with file:line:col
     Check(CheckArgs),
-    /// Simulate a scenario on the built-in nine-speed vehicle and write CSV, JSON and plots
+    /// Simulate a scenario on any model (default: the nine-speed vehicle) and write CSV, JSON and plots
     Simulate(SimulateArgs),
     /// Power flow of one gear: branches, splits, merges and circulation loops (Fig. 4)
     Powerflow(PowerflowArgs),
@@ -93,12 +94,15 @@ pub struct CheckArgs {
 /// `orrery simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// The model: `nine-speed` (the built-in vehicle model) or a `.gear` file identical to it
-    #[arg(long, value_name = "FILE|NAME", default_value = "nine-speed")]
-    pub model: PathBuf,
-    /// The scenario: a built-in name (`take-off`, `shift-4-5`, `full-throttle`) or a TOML file
-    #[arg(long, value_name = "FILE|NAME", default_value = "full-throttle")]
-    pub scenario: PathBuf,
+    /// The model: a `.gear` file (run by the interpreter) or a built-in model name (run as generated code) [default: nine-speed]
+    #[arg(value_name = "MODEL", conflicts_with = "model_option")]
+    pub model: Option<PathBuf>,
+    /// The model, as an option (same as MODEL)
+    #[arg(long = "model", id = "model_option", value_name = "FILE|NAME")]
+    pub model_option: Option<PathBuf>,
+    /// The scenario: a TOML file, a built-in name (`take-off`, `shift-4-5`, `full-throttle`, `simpson-1-2-3`), or `run-up` (generated for any model: full throttle through every forward gear) [default: full-throttle for nine-speed, run-up for other models]
+    #[arg(long, value_name = "FILE|NAME")]
+    pub scenario: Option<PathBuf>,
     /// Output directory (created if missing) for results.csv, columns.json, summary.json and plots
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
@@ -110,9 +114,12 @@ pub struct SimulateArgs {
 /// `orrery powerflow`.
 #[derive(Debug, Args)]
 pub struct PowerflowArgs {
-    /// The model: a `.gear` file or a built-in model name
-    #[arg(long, value_name = "FILE|NAME", default_value = "nine-speed")]
-    pub model: PathBuf,
+    /// The model: a `.gear` file or a built-in model name [default: nine-speed]
+    #[arg(value_name = "MODEL", conflicts_with = "model_option")]
+    pub model: Option<PathBuf>,
+    /// The model, as an option (same as MODEL)
+    #[arg(long = "model", id = "model_option", value_name = "FILE|NAME")]
+    pub model_option: Option<PathBuf>,
     /// The gear of the shift matrix (`R`, `1`, …)
     #[arg(long, value_name = "N")]
     pub gear: String,
@@ -138,8 +145,28 @@ pub struct PowerflowArgs {
 pub enum FlowSource {
     /// Ideal lossless statics of the gear: unit input torque at unit input speed (any model)
     Statics,
-    /// The simulated steady state of the gear at full throttle (built-in nine-speed model only; takes a simulation)
+    /// The simulated steady state of the gear at full throttle from mid-range input speed (any model with an engine; takes a simulation)
     SteadyState,
+}
+
+impl SimulateArgs {
+    /// MODEL or `--model`, default the nine-speed vehicle.
+    pub fn model(&self) -> PathBuf {
+        self.model
+            .clone()
+            .or_else(|| self.model_option.clone())
+            .unwrap_or_else(|| PathBuf::from(super::model::DEFAULT))
+    }
+}
+
+impl PowerflowArgs {
+    /// MODEL or `--model`, default the nine-speed vehicle.
+    pub fn model(&self) -> PathBuf {
+        self.model
+            .clone()
+            .or_else(|| self.model_option.clone())
+            .unwrap_or_else(|| PathBuf::from(super::model::DEFAULT))
+    }
 }
 
 /// A finite number ≥ 0.

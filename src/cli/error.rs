@@ -11,6 +11,8 @@ pub struct CliError {
     detail: String,
     /// One line saying what went wrong, printed as `error: …`.
     message: String,
+    /// The error it came from (its own causes are printed as `caused by:`).
+    source: Option<Box<dyn std::error::Error + Send + Sync + 'static>>,
 }
 
 impl CliError {
@@ -19,6 +21,7 @@ impl CliError {
         CliError {
             detail: String::new(),
             message: message.into(),
+            source: None,
         }
     }
 
@@ -28,10 +31,21 @@ impl CliError {
         CliError {
             detail: detail.into(),
             message: message.into(),
+            source: None,
         }
     }
 
-    /// Writes the error to stderr (ignoring a closed stderr).
+    /// `context: error`, keeping `error` (and its causes) as the source.
+    pub fn caused(context: &str, error: impl std::error::Error + Send + Sync + 'static) -> Self {
+        CliError {
+            detail: String::new(),
+            message: format!("{context}: {error}"),
+            source: Some(Box::new(error)),
+        }
+    }
+
+    /// Writes the error to stderr (ignoring a closed stderr): the message,
+    /// then every cause below the one already in the message.
     pub fn report(&self) {
         let mut err = std::io::stderr().lock();
         let _ = err.write_all(self.detail.as_bytes());
@@ -39,6 +53,11 @@ impl CliError {
             let _ = writeln!(err);
         }
         let _ = writeln!(err, "error: {}", self.message);
+        let mut cause = self.source.as_ref().and_then(|s| s.source());
+        while let Some(c) = cause {
+            let _ = writeln!(err, "  caused by: {c}");
+            cause = c.source();
+        }
     }
 }
 
@@ -48,4 +67,10 @@ impl fmt::Display for CliError {
     }
 }
 
-impl std::error::Error for CliError {}
+impl std::error::Error for CliError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.source
+            .as_deref()
+            .map(|s| s as &(dyn std::error::Error + 'static))
+    }
+}

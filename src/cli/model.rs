@@ -1,9 +1,11 @@
 //! Finding, reading and compiling a model: a `.gear` file, or a built-in model
-//! by name.
+//! by name; and running the simulator on it ([`with_sim_model`]): the
+//! generated energy-audit code for a built-in model, the interpreted
+//! energy-audit model for any other `.gear` file (no toolchain at run time).
 
 use super::CliError;
 use orrery::compiler::{Compiled, compile_str};
-use orrery::models::{NINE_SPEED_SOURCE, SIMPSON_SOURCE};
+use orrery::models::{self as built_in, NINE_SPEED_SOURCE, SIMPSON_SOURCE};
 use std::fs;
 use std::path::Path;
 
@@ -13,8 +15,8 @@ pub const BUILT_IN: [(&str, &str); 2] = [
     ("simpson", SIMPSON_SOURCE),
 ];
 
-/// The built-in model the simulator runs.
-pub const SIMULATED: &str = "nine-speed";
+/// The default model of `simulate` and `powerflow`: the paper's vehicle.
+pub const DEFAULT: &str = "nine-speed";
 
 /// A compiled model and where it came from.
 pub struct Model {
@@ -24,13 +26,53 @@ pub struct Model {
     pub source: String,
     /// The checked model with its equations.
     pub compiled: Compiled,
+    /// The built-in model it is (by name, or a file with the same text),
+    /// whose generated code the simulator runs.
+    pub built_in: Option<&'static str>,
 }
 
 impl Model {
-    /// Whether this is the built-in nine-speed model (by name, or a file with
-    /// the same text).
-    pub fn is_simulated_model(&self) -> bool {
-        normalise(&self.source) == normalise(NINE_SPEED_SOURCE)
+    /// Whether this is the default built-in model.
+    pub fn is_default(&self) -> bool {
+        self.built_in == Some(DEFAULT)
+    }
+
+    /// `nine-speed` for a built-in model, the declared name otherwise.
+    pub fn name(&self) -> String {
+        self.built_in
+            .map_or_else(|| self.compiled.topology.name.clone(), str::to_string)
+    }
+}
+
+/// Something to do with a model that implements `orrery::runtime::Model`.
+pub trait WithModel {
+    /// What it gives.
+    type Output;
+    /// Does it.
+    fn run<M: orrery::runtime::Model>(self, model: &M) -> Self::Output;
+}
+
+/// How a simulation model is evaluated: `compiled` (generated code) or
+/// `interpreted`.
+pub fn engine_of(model: &Model) -> &'static str {
+    if model.built_in.is_some() {
+        "compiled"
+    } else {
+        "interpreted"
+    }
+}
+
+/// Runs `job` on the energy-audit variant of `model`: the generated code of
+/// a built-in model, the interpreter on the compiled declaration otherwise.
+pub fn with_sim_model<W: WithModel>(model: &Model, job: W) -> W::Output {
+    match model.built_in {
+        Some("nine-speed") => job.run(&built_in::nine_speed_audit::NineSpeedAudit::new(
+            [0.0; built_in::nine_speed_audit::M],
+        )),
+        Some("simpson") => job.run(&built_in::simpson_audit::SimpsonAudit::new(
+            [0.0; built_in::simpson_audit::M],
+        )),
+        _ => job.run(&model.compiled.audited().model()),
     }
 }
 
@@ -96,11 +138,16 @@ pub fn load(spec: &Path) -> Result<Model, CliError> {
             format!("<built-in {name}>"),
         )
     };
+    let built_in = BUILT_IN
+        .iter()
+        .find(|(_, s)| normalise(s) == normalise(&source))
+        .map(|(n, _)| *n);
     match compile_str(&source) {
         Ok(compiled) => Ok(Model {
             origin,
             source,
             compiled,
+            built_in,
         }),
         Err(diagnostics) => {
             let n = diagnostics.errors.len();

@@ -187,7 +187,11 @@ impl Info {
                     })
                     .collect(),
             }),
-            audit: d.audit.iter().map(|a| (a.channel, a.state.index())).collect(),
+            audit: d
+                .audit
+                .iter()
+                .map(|a| (a.channel, a.state.index()))
+                .collect(),
             gears: d
                 .gears
                 .iter()
@@ -198,11 +202,9 @@ impl Info {
 
     /// The throttle input, if the model has one.
     pub fn throttle(&self) -> Option<usize> {
-        self.engine.map(|e| e.0).or_else(|| {
-            self.inputs
-                .iter()
-                .position(|i| i.2 == InputKind::Throttle)
-        })
+        self.engine
+            .map(|e| e.0)
+            .or_else(|| self.inputs.iter().position(|i| i.2 == InputKind::Throttle))
     }
 
     /// The state of member `m`'s speed.
@@ -267,10 +269,10 @@ impl Info {
         if dgears != tgears {
             return Err("the gears tables of the description and its declaration differ".into());
         }
-        if self.input_member != topo.input
-            || topo.outputs.first() != Some(&self.output_member)
-        {
-            return Err("input or output members differ between the description and its declaration".into());
+        if self.input_member != topo.input || topo.outputs.first() != Some(&self.output_member) {
+            return Err(
+                "input or output members differ between the description and its declaration".into(),
+            );
         }
         Ok(())
     }

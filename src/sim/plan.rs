@@ -50,7 +50,11 @@ impl GearTable {
             ratios: topo
                 .gears
                 .iter()
-                .map(|g| kinematics(topo, &g.elements).ratio.filter(|r| r.is_finite()))
+                .map(|g| {
+                    kinematics(topo, &g.elements)
+                        .ratio
+                        .filter(|r| r.is_finite())
+                })
                 .collect(),
             element_names: topo.shift_elements.iter().map(|s| s.name.clone()).collect(),
         }
@@ -520,14 +524,20 @@ mod tests {
         // Every intermediate gear lies between 1st and 5th.
         for g in &path[1..path.len() - 1] {
             let r = t.ratios[t.find(g).unwrap()].unwrap();
-            assert!(r < t.ratios[g1].unwrap() && r > t.ratios[g5].unwrap(), "{path:?}");
+            assert!(
+                r < t.ratios[g1].unwrap() && r > t.ratios[g5].unwrap(),
+                "{path:?}"
+            );
         }
         // 6 → 2 is one swap (E for A); a kick-down 6 → 1 is a sequence of
         // downshifts.
         let steps = plan_shift(&t, t.find("6").unwrap(), t.find("2").unwrap()).unwrap();
         assert_eq!(steps.len(), 1);
         let steps = plan_shift(&t, t.find("6").unwrap(), t.find("1").unwrap()).unwrap();
-        assert!(steps.len() >= 2 && steps.iter().all(|s| !s.upshift), "{steps:?}");
+        assert!(
+            steps.len() >= 2 && steps.iter().all(|s| !s.upshift),
+            "{steps:?}"
+        );
     }
 
     #[test]
@@ -573,7 +583,10 @@ mod tests {
         for (i, &w) in ups.iter().enumerate() {
             assert!(w > 0.0 && w <= peak, "pair {i}: {w}");
             let gear = RigidGear::new(&tp, &t.elements[order[i]]).unwrap();
-            assert!(gear.net(w) > 0.0, "pair {i}: the engine cannot reach {w} rad/s");
+            assert!(
+                gear.net(w) > 0.0,
+                "pair {i}: the engine cannot reach {w} rad/s"
+            );
         }
         let time = run_up_time(&tp, &t, &order, &ups, launch_speed(&tp).unwrap(), 1.0).unwrap();
         assert!(time > 0.0 && time < 100.0, "{time}");

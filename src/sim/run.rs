@@ -104,10 +104,11 @@ pub fn topology_of(source: &str, model: &str) -> Result<Topology, SimError> {
 pub fn model_topology<M: Model>(model: &M) -> Result<Topology, SimError> {
     let info = info_of(model)?;
     let topo = topology_of(&info.source, &info.name)?;
-    info.check_against(&topo).map_err(|message| SimError::Model {
-        model: info.name.clone(),
-        message,
-    })?;
+    info.check_against(&topo)
+        .map_err(|message| SimError::Model {
+            model: info.name.clone(),
+            message,
+        })?;
     Ok(topo)
 }
 
@@ -238,13 +239,17 @@ impl Resolver<'_> {
         }
         for (name, points) in &sc.inputs {
             let key = format!("inputs.{name}");
-            let k = info.inputs.iter().position(|i| i.0 == *name).ok_or_else(|| {
-                self.err(format!(
-                    "key `{key}`: unknown input `{name}`; model `{}` has {}",
-                    info.name,
-                    plan::quoted_list(&self.input_names())
-                ))
-            })?;
+            let k = info
+                .inputs
+                .iter()
+                .position(|i| i.0 == *name)
+                .ok_or_else(|| {
+                    self.err(format!(
+                        "key `{key}`: unknown input `{name}`; model `{}` has {}",
+                        info.name,
+                        plan::quoted_list(&self.input_names())
+                    ))
+                })?;
             profiles[k] = Profile::new(points.iter().map(|p| (p[0], p[1])).collect())
                 .map_err(|m| self.err(format!("key `{key}`: {m}")))?;
         }
@@ -264,7 +269,11 @@ impl Resolver<'_> {
         self.info.inputs.iter().map(|i| i.0.clone()).collect()
     }
 
-    fn controller(&self, topo: &Topology, start: Option<usize>) -> Result<ControllerPlan, SimError> {
+    fn controller(
+        &self,
+        topo: &Topology,
+        start: Option<usize>,
+    ) -> Result<ControllerPlan, SimError> {
         let Some(c) = &self.sc.controller else {
             unreachable!("called with a controller")
         };
@@ -308,7 +317,11 @@ impl Resolver<'_> {
         let mut up_in = speeds("upshift_rpm", &c.upshift_rpm, f64::INFINITY)?;
         let up_out = speeds("upshift_output_rpm", &c.upshift_output_rpm, f64::INFINITY)?;
         let down_in = speeds("downshift_rpm", &c.downshift_rpm, f64::NEG_INFINITY)?;
-        let down_out = speeds("downshift_output_rpm", &c.downshift_output_rpm, f64::NEG_INFINITY)?;
+        let down_out = speeds(
+            "downshift_output_rpm",
+            &c.downshift_output_rpm,
+            f64::NEG_INFINITY,
+        )?;
         if c.run_up && c.upshift_rpm.is_none() && c.upshift_output_rpm.is_none() {
             up_in = plan::default_upshift_speeds(topo, table, &order)
                 .map_err(|m| self.err(format!("key `controller.run_up`: {m}")))?;
@@ -344,8 +357,9 @@ impl Resolver<'_> {
         for cmd in &c.commands {
             let g = self.gear("controller.command", &cmd.gear)?;
             if let Some(from) = at {
-                plan::plan_shift(table, from, g)
-                    .map_err(|m| self.err(format!("key `controller.command` at {} s: {m}", cmd.t)))?;
+                plan::plan_shift(table, from, g).map_err(|m| {
+                    self.err(format!("key `controller.command` at {} s: {m}", cmd.t))
+                })?;
             }
             at = Some(g);
             commands.push((cmd.t, g));
@@ -357,7 +371,10 @@ impl Resolver<'_> {
                         "key `initial.gear`: gear `{}` is not in the controller's order ({})",
                         table.names[g],
                         plan::quoted_list(
-                            &order.iter().map(|&g| table.names[g].clone()).collect::<Vec<_>>()
+                            &order
+                                .iter()
+                                .map(|&g| table.names[g].clone())
+                                .collect::<Vec<_>>()
                         )
                     )));
                 }
@@ -474,7 +491,10 @@ fn initial_state<M: Model>(
         }
         output_given = true;
     }
-    let names: Vec<String> = engaged.iter().map(|&e| info.elements[e].name.clone()).collect();
+    let names: Vec<String> = engaged
+        .iter()
+        .map(|&e| info.elements[e].name.clone())
+        .collect();
     let engaged_list = if names.is_empty() {
         "no element engaged".to_string()
     } else {
@@ -857,9 +877,11 @@ impl<'m, M: Model> DynObserver<Plant<'m, M>> for Recorder<'_, M> {
                     let el = &self.info.elements[e];
                     self.out[el.clamp_force] > 0.0 && self.out[el.slip].abs() < LOCK_SLIP
                 }
-                None => active.step.off.iter().all(|&e| {
-                    self.out[self.info.elements[e].clamp_force] <= 0.0
-                }),
+                None => active
+                    .step
+                    .off
+                    .iter()
+                    .all(|&e| self.out[self.info.elements[e].clamp_force] <= 0.0),
             };
             if done || t >= active.start + active.ramp_end {
                 let (from, to) = (
@@ -996,10 +1018,11 @@ pub fn simulate<M: Model>(
 ) -> Result<Results, SimError> {
     let info = info_of(model)?;
     let topo = topology_of(&info.source, &info.name)?;
-    info.check_against(&topo).map_err(|message| SimError::Model {
-        model: info.name.clone(),
-        message,
-    })?;
+    info.check_against(&topo)
+        .map_err(|message| SimError::Model {
+            model: info.name.clone(),
+            message,
+        })?;
     let table = GearTable::new(&topo);
     if info.inputs.len() > MAX_INPUTS {
         return Err(SimError::Model {
@@ -1125,11 +1148,7 @@ pub struct EnergyAudit {
 /// is not an audit variant (it has no engine-work quadrature).
 pub fn energy_audit<M: Model>(model: &M, results: &Results) -> Option<EnergyAudit> {
     let info = Info::new(&model.description()).ok()?;
-    let engine_state = info
-        .audit
-        .iter()
-        .find(|a| a.0 == AuditChannel::Engine)?
-        .1;
+    let engine_state = info.audit.iter().find(|a| a.0 == AuditChannel::Engine)?.1;
     if results.is_empty() {
         return None;
     }
@@ -1140,7 +1159,12 @@ pub fn energy_audit<M: Model>(model: &M, results: &Results) -> Option<EnergyAudi
         let mut e: f64 = info
             .members
             .iter()
-            .filter(|m| matches!(m.3, MemberRole::Input | MemberRole::Output | MemberRole::Inner))
+            .filter(|m| {
+                matches!(
+                    m.3,
+                    MemberRole::Input | MemberRole::Output | MemberRole::Inner
+                )
+            })
             .map(|m| 0.5 * p(m.2) * x(m.1, k).powi(2))
             .sum();
         if let Some(v) = &info.vehicle {

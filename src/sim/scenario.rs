@@ -335,7 +335,10 @@ impl Scenario {
                     .into(),
             );
         }
-        non_negative("initial.engaged_pressure_bar", self.initial.engaged_pressure_bar)?;
+        non_negative(
+            "initial.engaged_pressure_bar",
+            self.initial.engaged_pressure_bar,
+        )?;
         profile_points("throttle", &self.throttle, 0.0, 1.0)?;
         for (name, points) in &self.pressure {
             profile_points(&format!("pressure.{name}"), points, 0.0, 1000.0)?;
@@ -462,12 +465,13 @@ impl Scenario {
         };
         let per_shift = controller.on_coming.last().map_or(0.0, |p| p[0]) + controller.settle;
         let hold = 2.0;
-        let run = plan::run_up_time(topo, &table, &order, &ups, start, per_shift).ok_or_else(|| {
-            err(format!(
-                "model `{}`: a forward gear cannot reach its upshift speed at full throttle",
-                topo.name
-            ))
-        })?;
+        let run =
+            plan::run_up_time(topo, &table, &order, &ups, start, per_shift).ok_or_else(|| {
+                err(format!(
+                    "model `{}`: a forward gear cannot reach its upshift speed at full throttle",
+                    topo.name
+                ))
+            })?;
         let duration = (1.3 * run + hold).ceil();
         let sample_interval = (duration / 5000.0).clamp(1e-3, 1e-2);
         let first = table.names[order[0]].clone();
@@ -599,5 +603,107 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("`duration`") && e.contains("positive"), "{e}");
+    }
+
+    fn topo(source: &str) -> Topology {
+        orrery_compiler::compile_str(source)
+            .unwrap_or_else(|e| panic!("{}", e.render("model", source)))
+            .topology
+    }
+
+    #[test]
+    fn engine_rpm_is_input_rpm_and_gear_alone_is_an_initial_state() {
+        let s = Scenario::from_toml(
+            "s.toml",
+            "name = \"x\"\nduration = 1\n[initial]\ngear = \"2\"\nengine_rpm = 1500\n",
+        )
+        .unwrap();
+        assert_eq!(s.initial.input_rpm, Some(1500.0));
+        assert_eq!(s.initial.engaged, None);
+        let e = Scenario::from_toml("s.toml", "name = \"x\"\nduration = 1\n[initial]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`initial.engaged`") && e.contains("`initial.gear`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn output_and_vehicle_speed_together_are_rejected() {
+        let e = Scenario::from_toml(
+            "s.toml",
+            "name = \"x\"\nduration = 1\n[initial]\ngear = \"1\"\noutput_rpm = 10\nvehicle_kmh = 5\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("`initial.output_rpm`") && e.contains("`initial.vehicle_kmh`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn commands_and_a_speed_schedule_exclude_each_other() {
+        let head = "name = \"x\"\nduration = 1\n[initial]\ngear = \"1\"\n[controller]\n";
+        let ok = format!("{head}[[controller.command]]\nt = 0.5\ngear = \"3\"\n");
+        let s = Scenario::from_toml("s.toml", &ok).unwrap();
+        let c = s.controller.unwrap();
+        assert_eq!((c.commands[0].t, c.commands[0].gear.as_str()), (0.5, "3"));
+        assert_eq!(c.off_going, default_off_going());
+        let both =
+            format!("{head}upshift_rpm = 3000\n[[controller.command]]\nt = 0.5\ngear = \"3\"\n");
+        let e = Scenario::from_toml("s.toml", &both)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`controller.command`"), "{e}");
+        let per_pair = format!("{head}order = [\"1\", \"2\", \"3\"]\nupshift_rpm = [3000]\n");
+        let e = Scenario::from_toml("s.toml", &per_pair)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`controller.upshift_rpm`") && e.contains("(2)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn run_up_starts_in_the_lowest_forward_gear_and_lasts_long_enough() {
+        let fixture = topo(include_str!("../../tests/fixtures/lepelletier.gear"));
+        let s = Scenario::run_up(&fixture).unwrap();
+        assert_eq!(s.name, RUN_UP);
+        assert_eq!(s.initial.gear.as_deref(), Some("1"));
+        assert!(s.controller.as_ref().is_some_and(|c| c.run_up));
+        assert_eq!(s.throttle, vec![[0.0, 1.0]]);
+        // The upshift ramps of five shifts alone take 5 × (0.9 + 0.3) s.
+        assert!(
+            s.duration >= 6.0 + 2.0 && s.duration < 120.0,
+            "{}",
+            s.duration
+        );
+        s.validate().unwrap();
+        let nine = Scenario::run_up(&topo(crate::models::NINE_SPEED_SOURCE)).unwrap();
+        assert!(
+            nine.duration > 30.0,
+            "a 3.5 t vehicle through nine gears: {}",
+            nine.duration
+        );
+    }
+
+    #[test]
+    fn run_up_needs_an_engine_and_forward_gears() {
+        let source = "pub model NoEngine;
+            input member inp { inertia: 0.05 }
+            member sun { inertia: 0.01 }
+            output member out { inertia: 0.1 }
+            member ring { inertia: 0.02 }
+            gearset G: simple { sun: sun, carrier: out, ring: ring, teeth: 30 / 70 }
+            friction wet { curve: [0 => 0.10, 2 => 0.12], sigma0: 3000 }
+            clutch C1 from inp to sun { friction: wet, plates: 6, radius: 0.08, piston: 0.01, spring: 1000 }
+            brake B1 on ring { friction: wet, plates: 4, radius: 0.08, piston: 0.01, spring: 1000 }
+            load drag on out { viscous: 0.5 }
+            gears { 1: C1 B1 }";
+        let e = Scenario::run_up(&topo(source)).unwrap_err().to_string();
+        assert!(e.contains("NoEngine") && e.contains("no engine"), "{e}");
     }
 }

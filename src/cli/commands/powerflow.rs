@@ -3,20 +3,22 @@
 //! paper's Fig. 4) — as text, JSON, DOT and SVG.
 //!
 //! The flow comes from [`flow_of_gear`]: the statics of the gear
-//! (`--source statics`, the default, any model) or the simulated steady
-//! state of the built-in model (`--source steady-state`,
-//! `orrery::sim::steady_state_power_flow`). The default is the
-//! `default_value_t` of `PowerflowArgs::source` in `args.rs`.
+//! (`--source statics`, any model) or the simulated steady state of the
+//! gear (`--source steady-state`, any model with an engine:
+//! `orrery::sim::steady_state_power_flow` on the generated code of a
+//! built-in model or the interpreted model of a `.gear` file). Without
+//! `--source`, the default model's flow is simulated (the paper's Fig. 4
+//! comes from a simulation), every other model's is static.
 
 use super::{element_names, find_gear, to_json};
 use crate::cli::CliError;
 use crate::cli::args::{FlowSource, PowerflowArgs};
 use crate::cli::diagram::{FlowDiagram, dot, svg};
-use crate::cli::model::{self, Model, SIMULATED};
+use crate::cli::model::{self, Model, WithModel};
 use crate::cli::output;
 use orrery::compiler::analysis::{PowerFlow, power_flow, static_port_powers, statics};
 use orrery::compiler::topology::{GearData, Topology};
-use orrery::sim::steady_state_power_flow;
+use orrery::sim::{SimError, steady_state_power_flow};
 use serde::Serialize;
 
 /// A power flow and where it came from.
@@ -38,9 +40,9 @@ fn flow_of_gear(
     source: Option<FlowSource>,
     threshold: f64,
 ) -> Result<Flow, CliError> {
-    // The paper's Fig. 4 comes from a simulation: that is the default where
-    // the model can be simulated.
-    let source = source.unwrap_or(if model.is_simulated_model() {
+    // The paper's Fig. 4 comes from a simulation: that is the default for
+    // the paper's model.
+    let source = source.unwrap_or(if model.is_default() {
         FlowSource::SteadyState
     } else {
         FlowSource::Statics
@@ -72,17 +74,21 @@ fn from_statics(topo: &Topology, gear: &GearData, threshold: f64) -> Result<Flow
 /// Threshold of [`steady_state_power_flow`]'s flow graph.
 const STEADY_STATE_THRESHOLD: f64 = 1e-3;
 
-/// The flow of a simulated steady state of the built-in model.
-fn from_steady_state(model: &Model, gear: &GearData) -> Result<Flow, CliError> {
-    if !model.is_simulated_model() {
-        return Err(CliError::new(format!(
-            "{}: the steady-state power flow is simulated, and only the built-in \
-             `{SIMULATED}` model can be simulated (use --source statics for other models)",
-            model.origin
-        )));
+/// [`steady_state_power_flow`] on whichever model implementation.
+struct SteadyFlow<'a>(&'a str);
+
+impl WithModel for SteadyFlow<'_> {
+    type Output = Result<PowerFlow, SimError>;
+
+    fn run<M: orrery::runtime::Model>(self, m: &M) -> Self::Output {
+        steady_state_power_flow(m, self.0)
     }
-    let flow = steady_state_power_flow(&gear.name)
-        .map_err(|e| CliError::new(format!("steady-state simulation failed: {e}")))?;
+}
+
+/// The flow of a simulated steady state of the model.
+fn from_steady_state(model: &Model, gear: &GearData) -> Result<Flow, CliError> {
+    let flow = model::with_sim_model(model, SteadyFlow(&gear.name))
+        .map_err(|e| CliError::caused("steady-state simulation failed", e))?;
     Ok(Flow {
         source: "steady-state",
         basis: "simulated steady state of the gear at full throttle, powers in W",
@@ -121,7 +127,7 @@ fn member_name(topo: &Topology, m: usize) -> &str {
 
 /// Runs the command.
 pub fn run(args: &PowerflowArgs) -> Result<(), CliError> {
-    let model = model::load(&args.model)?;
+    let model = model::load(&args.model())?;
     let topo = &model.compiled.topology;
     let gear = find_gear(topo, &args.gear)?;
     let flow = flow_of_gear(&model, gear, args.source, args.threshold)?;

@@ -1,14 +1,16 @@
-//! `orrery simulate`: run a scenario on the built-in nine-speed vehicle and
-//! write `results.csv`, `columns.json`, `summary.json` and the plots — all
-//! or nothing (see [`output::Staging`]).
+//! `orrery simulate`: run a scenario on any model — a built-in model as
+//! generated code, any `.gear` file through the interpreter — and write
+//! `results.csv`, `columns.json`, `summary.json` and the plots — all or
+//! nothing (see [`output::Staging`]).
 
 use super::to_json;
 use crate::cli::CliError;
 use crate::cli::args::SimulateArgs;
-use crate::cli::model::{self, SIMULATED};
+use crate::cli::model::{self, WithModel};
 use crate::cli::output::{self, Staging};
-use orrery::sim::scenario::BUILT_IN;
-use orrery::sim::{Results, Scenario, simulate};
+use orrery::compiler::topology::Topology;
+use orrery::sim::scenario::{BUILT_IN, RUN_UP};
+use orrery::sim::{EnergyAudit, Results, Scenario, SimError, energy_audit, simulate};
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -25,18 +27,24 @@ fn render_plots(results: &Results, dir: &Path) -> Result<Vec<PathBuf>, String> {
     orrery::plot::scenario_figures(results, dir)
 }
 
+/// The scenario the default model runs without `--scenario`.
+const DEFAULT_SCENARIO: &str = "full-throttle";
+
 /// The scenario named by `spec`: a TOML file (anything that looks like a
-/// path), or a built-in scenario by name.
-fn load_scenario(spec: &Path) -> Result<Scenario, CliError> {
+/// path), `run-up` (generated for the model), or a built-in scenario by name.
+fn load_scenario(spec: &Path, topo: &Topology) -> Result<Scenario, CliError> {
     if model::looks_like_path(spec) {
         let text = model::read_text(spec)?;
         Scenario::from_toml(&spec.display().to_string(), &text)
             .map_err(|e| CliError::new(e.to_string()))
     } else {
         let name = spec.to_string_lossy();
+        if name == RUN_UP {
+            return Scenario::run_up(topo).map_err(|e| CliError::new(e.to_string()));
+        }
         if !BUILT_IN.iter().any(|(n, _)| *n == name) {
             return Err(CliError::new(format!(
-                "unknown scenario `{name}`: expected a path to a .toml file or a built-in scenario: {}",
+                "unknown scenario `{name}`: expected a path to a .toml file, `{RUN_UP}` or a built-in scenario: {}",
                 BUILT_IN
                     .iter()
                     .map(|(n, _)| format!("`{n}`"))
@@ -48,6 +56,22 @@ fn load_scenario(spec: &Path) -> Result<Scenario, CliError> {
     }
 }
 
+/// The simulation and its energy audit, on whichever model implementation.
+struct Run<'a> {
+    scenario: &'a Scenario,
+    progress: &'a Progress,
+}
+
+impl WithModel for Run<'_> {
+    type Output = Result<(Results, Option<EnergyAudit>), SimError>;
+
+    fn run<M: orrery::runtime::Model>(self, m: &M) -> Self::Output {
+        let results = simulate(m, self.scenario, &mut |t| self.progress.update(t))?;
+        let audit = energy_audit(m, &results);
+        Ok((results, audit))
+    }
+}
+
 /// `summary.json`.
 #[derive(Serialize)]
 struct Summary<'a> {
@@ -55,12 +79,16 @@ struct Summary<'a> {
     description: &'a str,
     model: &'a str,
     model_source: &'a str,
+    /// `compiled` (generated code) or `interpreted`.
+    evaluation: &'a str,
     duration_s: f64,
     samples: usize,
     columns: usize,
     events: &'a [orrery::sim::Event],
     stats: Stats,
     files: Vec<String>,
+    /// The energy balance, for an audit model.
+    energy_audit: Option<EnergyAudit>,
 }
 
 /// Integrator statistics plus the command's own wall time.
@@ -109,25 +137,30 @@ impl Progress {
 /// Runs the command.
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let started = Instant::now();
-    let model = model::load(&args.model)?;
-    if !model.is_simulated_model() {
-        return Err(CliError::new(format!(
-            "{}: only the built-in `{SIMULATED}` model can be simulated: simulation of other \
-             models needs them compiled into the binary (a `.gear` file under models/, built \
-             with its generated code); the analyses (equations, ratios, statics, powerflow) \
-             work on any model",
-            model.origin
-        )));
-    }
-    let scenario = load_scenario(&args.scenario)?;
+    let model = model::load(&args.model())?;
+    let spec = args.scenario.clone().unwrap_or_else(|| {
+        PathBuf::from(if model.is_default() {
+            DEFAULT_SCENARIO
+        } else {
+            RUN_UP
+        })
+    });
+    let scenario = load_scenario(&spec, &model.compiled.topology)?;
     let plots = !args.no_plots;
     // Fail on an unusable output directory before the (long) run.
     let mut staging = Staging::new(&args.out, &[RESULTS, COLUMNS, SUMMARY])?;
 
     let progress = Progress::new(scenario.duration);
-    let result = simulate(&scenario, &mut |t| progress.update(t));
+    let result = model::with_sim_model(
+        &model,
+        Run {
+            scenario: &scenario,
+            progress: &progress,
+        },
+    );
     progress.finish();
-    let results = result.map_err(|e| CliError::new(format!("simulation failed: {e}")))?;
+    let (results, audit) = result.map_err(|e| CliError::caused("simulation failed", e))?;
+    let name = model.name();
 
     staging.write(RESULTS, |w| {
         results
@@ -154,8 +187,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let summary = Summary {
         scenario: &scenario.name,
         description: &scenario.description,
-        model: SIMULATED,
+        model: &name,
         model_source: &model.origin,
+        evaluation: model::engine_of(&model),
         duration_s: scenario.duration,
         samples: results.len(),
         columns: results.columns.len(),
@@ -165,14 +199,16 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             total_wall_time_s: started.elapsed().as_secs_f64(),
         },
         files,
+        energy_audit: audit.clone(),
     };
     let summary_text = to_json(&summary)?;
     staging.write(SUMMARY, |w| w.write_all(summary_text.as_bytes()))?;
     let written = staging.commit()?;
 
     let mut report = format!(
-        "scenario `{}` on `{SIMULATED}`: {} samples of {} columns, {} events, {} steps ({} rejected) in {:.2} s\n",
+        "scenario `{}` on `{name}` ({}): {} samples of {} columns, {} events, {} steps ({} rejected) in {:.2} s\n",
         scenario.name,
+        model::engine_of(&model),
         results.len(),
         results.columns.len(),
         results.events.len(),
@@ -187,6 +223,12 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             e.detail.clone()
         };
         report.push_str(&format!("  {:>8.3} s  {what}\n", e.t));
+    }
+    if let Some(a) = &audit {
+        report.push_str(&format!(
+            "energy: engine work {:.1} J, residual {:.3e} J ({:.1e} of it)\n",
+            a.engine_work_j, a.residual_j, a.relative_residual
+        ));
     }
     for p in &written {
         report.push_str(&format!("wrote {}\n", p.display()));
