@@ -517,6 +517,43 @@ fn launches(c: &mut Criterion) {
     g.finish();
 }
 
+/// The take-off scenario through `orrery::sim::simulate` on the generated
+/// audit model and on the interpreted audit model of the same declaration
+/// (issue 9: the interpreter may cost at most 3× the compiled model).
+fn simulators(c: &mut Criterion) {
+    use orrery::models::nine_speed_audit::{self, NineSpeedAudit};
+    use orrery::sim::{Scenario, simulate};
+    let scenario = Scenario::built_in("take-off").expect("built-in scenario");
+    let compiled = NineSpeedAudit::new([0.0; nine_speed_audit::M]);
+    let interpreted = orrery::compiler::compile_str(orrery::models::NINE_SPEED_SOURCE)
+        .expect("the built-in declaration compiles")
+        .audited()
+        .model();
+    let mut g = c.benchmark_group("simulate");
+    g.warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(5))
+        .sample_size(10);
+    g.bench_function("take_off_compiled", |b| {
+        b.iter(|| black_box(simulate(&compiled, &scenario, &mut |_| {}).expect("runs")))
+    });
+    g.bench_function("take_off_interpreted", |b| {
+        b.iter(|| black_box(simulate(&interpreted, &scenario, &mut |_| {}).expect("runs")))
+    });
+    g.finish();
+}
+
+/// The interpreted/compiled ratio of [`simulators`] from this run.
+fn report_simulators(since: SystemTime) {
+    let compiled = median_ns("simulate", "take_off_compiled", since);
+    let interpreted = median_ns("simulate", "take_off_interpreted", since);
+    println!(
+        "simulate take-off: compiled {}, interpreted {}, interpreted/compiled {} (target ≤ 3)",
+        fmt_ns(compiled),
+        fmt_ns(interpreted),
+        ratio(interpreted, compiled)
+    );
+}
+
 fn launch_solvers() -> [Solver; 6] {
     [
         Solver::Orrery(Method::Rodas4),
@@ -1098,8 +1135,10 @@ fn main() {
     micro(&mut c, &fx);
     primitives(&mut c, &fx);
     launches(&mut c);
+    simulators(&mut c);
     c.final_summary();
     if benchmarking {
         report(&fx, since);
+        report_simulators(since);
     }
 }

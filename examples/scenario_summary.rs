@@ -1,6 +1,8 @@
-//! Runs a built-in scenario and prints its events and a few sampled values:
+//! Runs a built-in scenario on the generated nine-speed audit model and
+//! prints its events and a few sampled values:
 //! `cargo run --release --example scenario_summary -- take-off`.
 
+use orrery::models::nine_speed_audit::{self, NineSpeedAudit};
 use orrery::sim::{Scenario, simulate};
 
 fn main() {
@@ -12,7 +14,8 @@ fn main() {
             std::process::exit(1);
         }
     };
-    let results = match simulate(&scenario, &mut |_| {}) {
+    let model = NineSpeedAudit::new([0.0; nine_speed_audit::M]);
+    let results = match simulate(&model, &scenario, &mut |_| {}) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("{e}");

@@ -258,15 +258,29 @@ fn unknown_model() {
     fails(&["ratios", "ten-speed"], &["unknown model `ten-speed`"]);
 }
 
+/// Every model can be simulated now (issue 9); a scenario written for
+/// another model is refused with the key and this model's names.
 #[test]
-fn only_the_built_in_model_can_be_simulated() {
+fn a_scenario_for_another_model_names_the_models_elements() {
     fails(
-        &["simulate", "--model", "simpson", "--no-plots"],
-        &["simulation of other models needs them compiled into the binary"],
+        &[
+            "simulate",
+            "--model",
+            "simpson",
+            "--scenario",
+            "take-off",
+            "--no-plots",
+        ],
+        &[
+            "simulation failed",
+            "key `initial.engaged`",
+            "unknown shift element `FC2`",
+            "`C1`, `C2`, `B1`, `B2`",
+        ],
     );
     fails(
-        &["simulate", "--model", "models/simpson.gear"],
-        &["models/simpson.gear", "compiled into the binary"],
+        &["simulate", "models/simpson.gear", "--scenario", "shift-4-5"],
+        &["unknown shift element `FC1`", "model `Simpson` has"],
     );
 }
 
@@ -727,17 +741,22 @@ fn fifth_gear_power_flow_from_the_simulated_steady_state() {
     assert!((fraction("EG2", "sun") - 0.20).abs() < 0.02);
     assert!((fraction("EG4", "carrier") + 2.00).abs() < 0.02);
     assert_eq!(v["loops"].as_array().unwrap().len(), 2);
-    fails(
-        &[
-            "powerflow",
-            "--model",
-            "simpson",
-            "--gear",
-            "1",
-            "--source",
-            "steady-state",
-        ],
-        &["only the built-in `nine-speed` model can be simulated"],
+    // Any model's steady state is simulated (issue 9), here the Simpson rig's.
+    let simpson = json(&[
+        "powerflow",
+        "--model",
+        "simpson",
+        "--gear",
+        "1",
+        "--source",
+        "steady-state",
+        "--json",
+    ]);
+    assert_eq!(simpson["source"], "steady-state");
+    assert!(
+        simpson["input_power_w"].as_f64().unwrap() > 1e3,
+        "in W: {}",
+        simpson["input_power_w"]
     );
     let (code, _, stderr) = orrery(&["powerflow", "--gear", "5", "--source", "guess"]);
     assert_eq!(code, 2, "{stderr}");

@@ -4,11 +4,32 @@
 //! results.
 
 use orrery::compiler::analysis::kinematics;
-use orrery::models::nine_speed_audit::Params;
+use orrery::compiler::topology::Topology;
+use orrery::models::nine_speed_audit::{self, NineSpeedAudit, Params};
 use orrery::sim::powerflow::port_powers_at;
-use orrery::sim::run::{LOCK_SLIP, gear_elements, topology_and_kinds};
+use orrery::sim::run::LOCK_SLIP;
 use orrery::sim::{Results, Scenario, simulate};
 use std::sync::OnceLock;
+
+/// The generated energy-audit nine-speed model (its inputs come from the
+/// scenario, so the type parameter is unused).
+fn model() -> NineSpeedAudit<[f64; nine_speed_audit::M]> {
+    NineSpeedAudit::new([0.0; nine_speed_audit::M])
+}
+
+fn topology() -> Topology {
+    orrery::compiler::compile_str(orrery::models::NINE_SPEED_SOURCE)
+        .expect("the built-in model compiles")
+        .topology
+}
+
+fn gear_elements(topo: &Topology, gear: &str) -> Vec<usize> {
+    topo.gears
+        .iter()
+        .find(|g| g.name == gear)
+        .map(|g| g.elements.clone())
+        .unwrap_or_else(|| panic!("no gear {gear}"))
+}
 
 fn run(name: &str) -> &'static Results {
     static TAKE_OFF: OnceLock<Results> = OnceLock::new();
@@ -21,7 +42,7 @@ fn run(name: &str) -> &'static Results {
     };
     cell.get_or_init(|| {
         let scenario = Scenario::built_in(name).expect("built-in scenario");
-        simulate(&scenario, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"))
+        simulate(&model(), &scenario, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"))
     })
 }
 
@@ -31,8 +52,8 @@ fn col<'a>(r: &'a Results, name: &str) -> &'a [f64] {
 }
 
 fn kinematic_ratio(gear: &str) -> f64 {
-    let (topo, _) = topology_and_kinds();
-    let engaged = gear_elements(&topo, gear).unwrap();
+    let topo = topology();
+    let engaged = gear_elements(&topo, gear);
     kinematics(&topo, &engaged).ratio.unwrap()
 }
 
@@ -299,7 +320,7 @@ fn fifth_gear_element_powers_match_the_paper_from_the_simulated_steady_state() {
         ("EG1", "sun", 0.0),
     ];
     let r = run("shift-4-5");
-    let (topo, _) = topology_and_kinds();
+    let topo = topology();
     let ports = port_powers_at(&topo, r, r.len() - 1).expect("element torques sampled");
     for (element, port, fraction) in expected {
         let got = ports
