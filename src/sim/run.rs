@@ -26,7 +26,7 @@ use super::results::{Column, ElementColumns, Event, GearSetColumns, Layout, Resu
 use super::scenario::{Scenario, UpshiftRpm};
 use orrery_compiler::analysis::{kinematics, statics};
 use orrery_compiler::topology::Topology;
-use orrery_runtime::model::{AuditChannel, MemberRole, StateKind};
+use orrery_runtime::model::{AuditChannel, StateKind};
 use orrery_runtime::{Method, Model};
 use serde::Serialize;
 use std::collections::VecDeque;
@@ -1159,12 +1159,6 @@ pub fn energy_audit<M: Model>(model: &M, results: &Results) -> Option<EnergyAudi
         let mut e: f64 = info
             .members
             .iter()
-            .filter(|m| {
-                matches!(
-                    m.3,
-                    MemberRole::Input | MemberRole::Output | MemberRole::Inner
-                )
-            })
             .map(|m| 0.5 * p(m.2) * x(m.1, k).powi(2))
             .sum();
         if let Some(v) = &info.vehicle {
