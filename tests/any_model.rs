@@ -104,7 +104,7 @@ impl Run {
         let end = self.rows.last().map_or(0.0, |r| r[0]);
         let events = self.events();
         let mut phases = Vec::new();
-        let mut current = (first.to_string(), 0.0);
+        let mut current = (first.to_string(), 0.15);
         for (t, kind, subject) in &events {
             match kind.as_str() {
                 "shift_start" => phases.push((current.0.clone(), current.1, *t)),

@@ -22,8 +22,6 @@ pub const DEFAULT: &str = "nine-speed";
 pub struct Model {
     /// The file path as given, or `built-in model `name``, for messages.
     pub origin: String,
-    /// The source text.
-    pub source: String,
     /// The checked model with its equations.
     pub compiled: Compiled,
     /// The built-in model it is (by name, or a file with the same text),
@@ -145,7 +143,6 @@ pub fn load(spec: &Path) -> Result<Model, CliError> {
     match compile_str(&source) {
         Ok(compiled) => Ok(Model {
             origin,
-            source,
             compiled,
             built_in,
         }),

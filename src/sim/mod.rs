@@ -1,7 +1,6 @@
 //! Simulation of any model: scenarios, input profiles, the shift controller
 //! derived from the gears table, results and power flows.
 
-mod dyn_shim;
 pub mod inputs;
 mod layout;
 pub mod plan;

@@ -18,7 +18,6 @@
 //! from `orrery_compiler::analysis` on the topology compiled from the
 //! description's declaration text.
 
-use super::dyn_shim::{DynIntegrator, DynObserver, DynOptions, DynSystem};
 use super::layout::Info;
 use super::plan::{self, GearTable, RPM, ShiftStep};
 use super::profile::Profile;
@@ -27,7 +26,7 @@ use super::scenario::{Scenario, UpshiftRpm};
 use orrery_compiler::analysis::{kinematics, statics};
 use orrery_compiler::topology::Topology;
 use orrery_runtime::model::{AuditChannel, StateKind};
-use orrery_runtime::{Method, Model};
+use orrery_runtime::{DynIntegrator, DynObserver, DynOptions, DynSystem, Method, Model};
 use serde::Serialize;
 use std::collections::VecDeque;
 use std::time::Instant;
