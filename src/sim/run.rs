@@ -183,7 +183,7 @@ impl Resolver<'_> {
             .ok_or_else(|| {
                 self.err(format!(
                     "key `{key}`: unknown shift element `{name}`; model `{}` has {}",
-                    self.info.name,
+                    self.table.model,
                     self.table.element_list()
                 ))
             })
@@ -193,7 +193,7 @@ impl Resolver<'_> {
         self.table.find(name).ok_or_else(|| {
             self.err(format!(
                 "key `{key}`: unknown gear `{name}`; the gears table of `{}` has {}",
-                self.info.name,
+                self.table.model,
                 self.table.list()
             ))
         })
@@ -219,7 +219,7 @@ impl Resolver<'_> {
             let k = info.throttle().ok_or_else(|| {
                 self.err(format!(
                     "key `throttle`: model `{}` has no engine (inputs: {})",
-                    info.name,
+                    self.table.model,
                     plan::quoted_list(&self.input_names())
                 ))
             })?;
@@ -245,7 +245,7 @@ impl Resolver<'_> {
                 .ok_or_else(|| {
                     self.err(format!(
                         "key `{key}`: unknown input `{name}`; model `{}` has {}",
-                        info.name,
+                        self.table.model,
                         plan::quoted_list(&self.input_names())
                     ))
                 })?;
@@ -280,7 +280,7 @@ impl Resolver<'_> {
         if table.names.is_empty() {
             return Err(self.err(format!(
                 "key `controller`: model `{}` has no gears table (`gears {{ … }}`) to shift in",
-                self.info.name
+                self.table.model
             )));
         }
         let order: Vec<usize> = match &c.order {
@@ -481,7 +481,7 @@ fn initial_state<M: Model>(
         let veh = info.vehicle.as_ref().ok_or_else(|| {
             err(format!(
                 "key `initial.vehicle_kmh`: model `{}` has no vehicle; give `initial.output_rpm`",
-                info.name
+                topo.name
             ))
         })?;
         for sh in &veh.shafts {
@@ -1105,7 +1105,7 @@ pub fn simulate<M: Model>(
     events.sort_by(|a, b| a.t.total_cmp(&b.t));
     Ok(Results {
         scenario: scenario.name.clone(),
-        model: info.name.clone(),
+        model: topo.name.clone(),
         columns: cols,
         data: rec.data,
         events,
