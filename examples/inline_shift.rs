@@ -15,12 +15,12 @@ orrery::transmission! {
     pub model TwoSpeed;
     input member sun { inertia: 0.02 }
     member ring { inertia: 0.05 }
-    output member carrier { inertia: 0.1 }
+    output member carrier { inertia: 0.5 }
     gearset P: simple { sun: sun, carrier: carrier, ring: ring, teeth: 30 / 60 }
     friction wet { curve: [0 => 0.10, 2 => 0.12, 20 => 0.125], sigma0: 3000 }
     brake B on ring { friction: wet, plates: 4, radius: 0.1, piston: 0.01, spring: 1000 }
     clutch L from sun to carrier { friction: wet, plates: 6, radius: 0.1, piston: 0.01, spring: 1000 }
-    engine on sun { torque: [0 => 150, 6000 => 150] }
+    engine on sun { torque: [0 => 150, 4000 => 150, 6000 => 0] }
     load drag on carrier { viscous: 0.5 }
     gears { 1: B, 2: L }
 }
