@@ -256,7 +256,7 @@ pub fn engine_torque(curve: &[(f64, f64)], w: f64) -> f64 {
 /// curve's speed range, rad/s.
 pub fn peak_power_speed(curve: &[(f64, f64)]) -> Option<f64> {
     let (lo, hi) = (curve.first()?.0, curve.last()?.0);
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let steps = 2000;

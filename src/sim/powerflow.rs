@@ -33,10 +33,9 @@ pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Ve
     let speed = |m: usize| value(layout.member_speeds[m].1);
     let mut ports = Vec::new();
     for (set, cols) in topo.gearsets.iter().zip(&layout.gear_sets) {
-        for p in 0..3 {
-            let torque = value(cols.torques[p])?;
-            let member = set.ports[p];
-            ports.push((set.name.clone(), PORTS[p], member, -torque * speed(member)?));
+        for ((port, &member), &column) in PORTS.iter().zip(&set.ports).zip(&cols.torques) {
+            let torque = value(column)?;
+            ports.push((set.name.clone(), *port, member, -torque * speed(member)?));
         }
     }
     for (se, cols) in topo.shift_elements.iter().zip(&layout.elements) {
