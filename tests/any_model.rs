@@ -354,3 +354,97 @@ fn scenarios_that_do_not_fit_the_model_name_the_key_and_the_valid_names() {
         ],
     );
 }
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = succeeds(args);
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("orrery {args:?}: not JSON ({e}):\n{out}"))
+}
+
+/// The simulated steady state of the fixture's 3rd gear (interpreted) has
+/// the flow structure of its lossless statics, and every branch's share
+/// within 5 % of the input power of the static one (the rig still
+/// accelerates its flywheel, which takes a few per cent).
+#[test]
+fn steady_state_power_flow_of_a_fixture_model() {
+    let simulated = json(&[
+        "powerflow",
+        FIXTURE,
+        "--gear",
+        "3",
+        "--source",
+        "steady-state",
+        "--json",
+    ]);
+    let ideal = json(&[
+        "powerflow",
+        FIXTURE,
+        "--gear",
+        "3",
+        "--source",
+        "statics",
+        "--json",
+    ]);
+    assert_eq!(simulated["source"], "steady-state");
+    assert!(simulated["input_power_w"].as_f64().unwrap() > 1e4);
+    for key in ["splits", "merges", "loops"] {
+        assert_eq!(simulated[key], ideal[key], "{key}");
+    }
+    let branches = |v: &serde_json::Value| -> Vec<(String, String, f64)> {
+        v["branches"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| {
+                (
+                    b["element"].as_str().unwrap().to_string(),
+                    b["port"].as_str().unwrap().to_string(),
+                    b["fraction"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let sim = branches(&simulated);
+    for (element, port, fraction) in branches(&ideal) {
+        let got = sim
+            .iter()
+            .find(|b| b.0 == element && b.1 == port)
+            .unwrap_or_else(|| panic!("no simulated branch {element} {port}"))
+            .2;
+        assert!(
+            (got - fraction).abs() <= 0.05,
+            "{element} {port}: simulated {got:.3}, statics {fraction:.3}"
+        );
+    }
+}
+
+/// An integration that fails keeps the runtime's error as its cause: the
+/// message names the time and the state, the cause line says why.
+#[test]
+fn an_integration_failure_names_time_state_and_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("boom.toml");
+    fs::write(
+        &s,
+        "name = \"boom\"\nduration = 1\n[initial]\ngear = \"1\"\ninput_rpm = 1000\n[inputs]\nthrottle = [[0.0, 1e300]]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let stderr = fails(
+        &[
+            "simulate",
+            "simpson",
+            "--scenario",
+            s.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-plots",
+        ],
+        &[
+            "error: simulation failed: scenario `boom`: integration failed at t = ",
+            "(state `",
+            "\n  caused by: ",
+        ],
+    );
+    assert_eq!(stderr.matches("error:").count(), 1, "{stderr}");
+    assert!(!out.exists());
+}

@@ -69,7 +69,7 @@ pub enum SimError {
     /// The integrator failed (step size underflow, non-finite state, …).
     #[error(
         "scenario `{scenario}`: integration failed{}{}",
-        t.map_or(String::new(), |t| format!(" at t = {t} s")),
+        t.map_or(String::new(), |t| format!(" at t = {} s", fmt_time(t))),
         state.as_ref().map_or(String::new(), |s| format!(" (state `{s}`)"))
     )]
     Integration {
@@ -83,6 +83,16 @@ pub enum SimError {
         #[source]
         source: orrery_runtime::Error,
     },
+}
+
+/// A time for messages: four decimals, or three significant digits when
+/// it is tiny.
+fn fmt_time(t: f64) -> String {
+    if t == 0.0 || t.abs() >= 1e-3 {
+        format!("{t:.4}")
+    } else {
+        format!("{t:.3e}")
+    }
 }
 
 /// The compiled topology of a model's declaration (for kinematics and

@@ -1,0 +1,69 @@
+//! The simulator as a library: a `transmission!` model declared in the
+//! user's own crate runs through `orrery::sim::simulate` like a built-in
+//! one, and a failed integration keeps the runtime's typed error as the
+//! source of `SimError::Integration`.
+
+use orrery::sim::{Scenario, SimError, simulate};
+
+orrery::transmission! {
+    /// 1st: ring braked, sun in, carrier out (i = 1 + k = 3); 2nd: locked up.
+    pub model TwoSpeed;
+    input member sun { inertia: 0.02 }
+    member ring { inertia: 0.05 }
+    output member carrier { inertia: 0.5 }
+    gearset P: simple { sun: sun, carrier: carrier, ring: ring, teeth: 30 / 60 }
+    friction wet { curve: [0 => 0.10, 2 => 0.12, 20 => 0.125], sigma0: 3000 }
+    brake B on ring { friction: wet, plates: 4, radius: 0.1, piston: 0.01, spring: 1000 }
+    clutch L from sun to carrier { friction: wet, plates: 6, radius: 0.1, piston: 0.01, spring: 1000 }
+    engine on sun { torque: [0 => 150, 4000 => 150, 6000 => 0] }
+    load drag on carrier { viscous: 0.5 }
+    gears { 1: B, 2: L }
+}
+
+fn scenario(text: &str) -> Scenario {
+    Scenario::from_toml("test.toml", text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn a_macro_model_shifts_by_a_gear_command() {
+    let model = two_speed::TwoSpeed::new([0.0; two_speed::M]);
+    let s = scenario(include_str!("../examples/inline_shift.toml"));
+    let r = simulate(&model, &s, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let gears: Vec<&str> = r.events_of("gear").map(|e| e.subject.as_str()).collect();
+    assert_eq!(gears, ["2"]);
+    let start = r.events_of("shift_start").next().expect("a shift");
+    assert!((start.t - 0.8).abs() < 0.011, "shift at {}", start.t);
+    assert!(start.detail.contains("B off, L on"), "{}", start.detail);
+    let ratio = |k: usize| r.data[r.layout.input_speed][k] / r.data[r.layout.output_speed][k];
+    let before = ratio(r.index_at(0.7));
+    let after = ratio(r.len() - 1);
+    assert!((before / 3.0 - 1.0).abs() < 0.005, "1st: {before}");
+    assert!((after - 1.0).abs() < 0.005, "2nd: {after}");
+    assert_eq!(r.model, "TwoSpeed");
+    assert_eq!(r.layout.input_member, "sun");
+    assert_eq!(r.layout.elements.len(), 2);
+    assert!(r.layout.elements[0].brake && !r.layout.elements[1].brake);
+}
+
+#[test]
+fn integration_errors_keep_the_runtime_error_as_source() {
+    let model = two_speed::TwoSpeed::new([0.0; two_speed::M]);
+    let s = scenario(
+        "name = \"boom\"\nduration = 1\n[initial]\ngear = \"1\"\ninput_rpm = 1000\n[inputs]\nthrottle = [[0.0, 1e300]]\n",
+    );
+    let e = simulate(&model, &s, &mut |_| {}).expect_err("the run blows up");
+    let SimError::Integration { t, state, .. } = &e else {
+        panic!("not an integration error: {e}")
+    };
+    assert!(t.is_some(), "{e}");
+    let source = std::error::Error::source(&e).expect("a source");
+    let runtime = source
+        .downcast_ref::<orrery::runtime::Error>()
+        .expect("the runtime's error");
+    assert_eq!(runtime.time(), *t);
+    // The state is named when the runtime's error has one.
+    assert_eq!(runtime.index().is_some(), state.is_some(), "{e}");
+    if let Some(name) = state {
+        assert!(e.to_string().contains(&format!("(state `{name}`)")), "{e}");
+    }
+}
