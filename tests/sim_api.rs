@@ -67,3 +67,78 @@ fn integration_errors_keep_the_runtime_error_as_source() {
         assert!(e.to_string().contains(&format!("(state `{name}`)")), "{e}");
     }
 }
+
+/// Mean ω_in/ω_out over the last 0.2 s.
+fn end_ratio(r: &orrery::sim::Results) -> f64 {
+    let k0 = r.index_at(r.time()[r.len() - 1] - 0.2);
+    let (i, o) = (r.layout.input_speed, r.layout.output_speed);
+    let n = (r.len() - k0) as f64;
+    (k0..r.len())
+        .map(|k| r.data[i][k] / r.data[o][k])
+        .sum::<f64>()
+        / n
+}
+
+fn kinematic_ratio(source: &str, gear: &str) -> f64 {
+    let topo = orrery::compiler::compile_str(source).unwrap().topology;
+    let g = topo.gears.iter().find(|g| g.name == gear).unwrap();
+    orrery::compiler::analysis::kinematics(&topo, &g.elements)
+        .ratio
+        .unwrap()
+}
+
+/// Coasting (throttle closed) from 3rd, the speed schedule shifts down
+/// 3 → 2 → 1 as the input speed falls, each a single swap of the table.
+#[test]
+fn coast_downshifts_follow_the_input_speed_schedule() {
+    use orrery::models::simpson_audit::{self, SimpsonAudit};
+    let model = SimpsonAudit::new([0.0; simpson_audit::M]);
+    let s = scenario(
+        "name = \"coast\"\nduration = 4\nthrottle = [[0.0, 0.0]]\n\
+         [initial]\ngear = \"3\"\ninput_rpm = 3000\n\
+         [controller]\norder = [\"1\", \"2\", \"3\"]\ndownshift_rpm = [1000, 1500]\nsettle = 0.2\n",
+    );
+    let r = simulate(&model, &s, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let gears: Vec<&str> = r.events_of("gear").map(|e| e.subject.as_str()).collect();
+    assert_eq!(gears, ["2", "1"], "{:?}", r.events);
+    let starts: Vec<&str> = r
+        .events_of("shift_start")
+        .map(|e| e.detail.as_str())
+        .collect();
+    assert!(starts[0].contains("3 → 2: C2 off, B1 on"), "{starts:?}");
+    assert!(starts[1].contains("2 → 1: B1 off, B2 on"), "{starts:?}");
+    let expected = kinematic_ratio(orrery::models::SIMPSON_SOURCE, "1");
+    let got = end_ratio(&r);
+    assert!(
+        (got / expected - 1.0).abs() < 0.005,
+        "1st: {got} vs {expected}"
+    );
+}
+
+/// A kick-down 6 → 1 of the Lepelletier fixture (interpreted) swaps two
+/// elements, so the controller goes through an intermediate gear of the
+/// table; it ends locked in 1st.
+#[test]
+fn a_kick_down_that_swaps_two_elements_goes_through_an_intermediate_gear() {
+    let source = include_str!("fixtures/lepelletier.gear");
+    let model = orrery::compiler::compile_str(source)
+        .unwrap()
+        .audited()
+        .model();
+    let s = scenario(
+        "name = \"kick-down\"\nduration = 3\nthrottle = [[0.0, 1.0]]\n\
+         [initial]\ngear = \"6\"\ninput_rpm = 2000\n\
+         [controller]\n[[controller.command]]\nt = 0.3\ngear = \"1\"\n",
+    );
+    let r = simulate(&model, &s, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let gears: Vec<&str> = r.events_of("gear").map(|e| e.subject.as_str()).collect();
+    assert_eq!(gears.len(), 2, "{:?}", r.events);
+    assert_eq!(gears[1], "1");
+    assert_ne!(gears[0], "6");
+    let expected = kinematic_ratio(source, "1");
+    let got = end_ratio(&r);
+    assert!(
+        (got / expected - 1.0).abs() < 0.005,
+        "1st: {got} vs {expected}"
+    );
+}
