@@ -1149,7 +1149,9 @@ pub struct EnergyAudit {
     pub dissipated_j: Vec<(String, f64)>,
     /// W_engine − ΔE_kin − ΔE_spring − Σ dissipation, J.
     pub residual_j: f64,
-    /// |residual| / |W_engine|.
+    /// |residual| over the energy turned over: the larger of |W_engine| and
+    /// |ΔE_kin| + |ΔE_spring| + Σ|dissipation| (a coasting run has no
+    /// engine work).
     pub relative_residual: f64,
 }
 
@@ -1207,16 +1209,22 @@ pub fn energy_audit<M: Model>(model: &M, results: &Results) -> Option<EnergyAudi
     let spring_change = spring(k1) - spring(k0);
     let residual =
         engine - kinetic_change - spring_change - dissipated.iter().map(|d| d.1).sum::<f64>();
+    let turned_over = engine.abs().max(
+        kinetic_change.abs()
+            + spring_change.abs()
+            + dissipated.iter().map(|d| d.1.abs()).sum::<f64>(),
+    );
+    let relative_residual = if turned_over > 0.0 {
+        residual.abs() / turned_over
+    } else {
+        residual.abs()
+    };
     Some(EnergyAudit {
         engine_work_j: engine,
         kinetic_change_j: kinetic_change,
         spring_change_j: spring_change,
         dissipated_j: dissipated,
         residual_j: residual,
-        relative_residual: if engine != 0.0 {
-            (residual / engine).abs()
-        } else {
-            residual.abs()
-        },
+        relative_residual,
     })
 }
