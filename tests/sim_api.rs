@@ -142,3 +142,35 @@ fn a_kick_down_that_swaps_two_elements_goes_through_an_intermediate_gear() {
         "1st: {got} vs {expected}"
     );
 }
+
+/// An upshift schedule by output speed: each shift starts within one
+/// control period of the output passing its speed, or of the settling time
+/// after the previous shift running out if the output passed it earlier.
+#[test]
+fn upshifts_by_output_speed() {
+    use orrery::models::simpson_audit::{self, SimpsonAudit};
+    let model = SimpsonAudit::new([0.0; simpson_audit::M]);
+    let s = scenario(
+        "name = \"by-output\"\nduration = 4\nthrottle = [[0.0, 1.0]]\n\
+         [initial]\ngear = \"1\"\ninput_rpm = 1000\n\
+         [controller]\nupshift_output_rpm = [1500, 2500]\nsettle = 0.3\n",
+    );
+    let r = simulate(&model, &s, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let gears: Vec<&str> = r.events_of("gear").map(|e| e.subject.as_str()).collect();
+    assert_eq!(gears, ["2", "3"]);
+    let rpm_out = r.column("rpm_out").expect("rpm_out");
+    let ends: Vec<f64> = r.events_of("shift_end").map(|e| e.t).collect();
+    for (i, (start, threshold)) in r.events_of("shift_start").zip([1500.0, 2500.0]).enumerate() {
+        let k = r.index_at(start.t);
+        let before = r.index_at(start.t - 0.011);
+        let crossed_just_now = rpm_out[before] < threshold;
+        let settled_just_now = i > 0 && (start.t - (ends[i - 1] + 0.3)).abs() < 0.011;
+        assert!(
+            rpm_out[k] >= threshold && (crossed_just_now || settled_just_now),
+            "shift at {} s: output {} rpm, {} rpm 10 ms before, threshold {threshold}",
+            start.t,
+            rpm_out[k],
+            rpm_out[before]
+        );
+    }
+}
