@@ -65,12 +65,14 @@ pub(crate) fn lu_factor<D: Dim>(dim: D, a: &mut [f64], piv: &mut [usize]) -> Res
 
 /// Solves (P·A)·x = P·b in place with the factors from [`lu_factor`].
 #[allow(clippy::needless_range_loop)]
+#[inline(always)]
 pub(crate) fn lu_solve<D: Dim>(dim: D, lu: &[f64], piv: &[usize], b: &mut [f64]) {
     let n = dim.n();
     let lu = &lu[..n * n];
     let piv = &piv[..n];
     let b = &mut b[..n];
-    for k in 0..n {
+    // piv[n − 1] = n − 1 always (the last column has one candidate row).
+    for k in 0..n.saturating_sub(1) {
         let p = piv[k];
         if p != k {
             b.swap(k, p);
