@@ -43,6 +43,17 @@ fn a_macro_model_shifts_by_a_gear_command() {
     assert_eq!(r.layout.input_member, "sun");
     assert_eq!(r.layout.elements.len(), 2);
     assert!(r.layout.elements[0].brake && !r.layout.elements[1].brake);
+    let clutch = &r.layout.elements[1];
+    assert_eq!(clutch.from.as_ref().map(|m| m.0.as_str()), Some("sun"));
+    assert_eq!(clutch.to.0, "carrier");
+    assert_eq!(clutch.to.1, r.layout.output_speed);
+    assert_eq!(r.columns[clutch.from.as_ref().unwrap().1].name, "omega_sun");
+    let members: Vec<&str> = r.layout.gear_sets[0]
+        .members
+        .iter()
+        .map(|m| m.0.as_str())
+        .collect();
+    assert_eq!(members, ["sun", "carrier", "ring"]);
 }
 
 #[test]

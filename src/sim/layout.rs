@@ -34,6 +34,7 @@ pub(crate) struct ElementInfo {
 #[derive(Clone, Debug)]
 pub(crate) struct GearSetInfo {
     pub name: String,
+    pub ports: [usize; 3],
     pub compliant: usize,
     pub twist: usize,
     pub stiffness: ParamId,
@@ -152,6 +153,7 @@ impl Info {
                 .iter()
                 .map(|g| GearSetInfo {
                     name: s(&g.name),
+                    ports: g.ports.map(|m| m.index()),
                     compliant: g.compliant_port as usize,
                     twist: g.twist.index(),
                     stiffness: g.stiffness,

@@ -953,6 +953,7 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
     let state = |i: usize| 1 + i;
     let input = |i: usize| 1 + info.states.len() + i;
     let output = |i: usize| 1 + info.states.len() + info.inputs.len() + i;
+    let member = |m: usize| (info.members[m].0.clone(), state(info.members[m].1));
     cols.push(col("rpm_in", "rpm"));
     cols.push(col("rpm_out", "rpm"));
     if info.vehicle.is_some() {
@@ -978,6 +979,8 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
             .map(|e| ElementColumns {
                 name: e.name.clone(),
                 brake: e.from.is_none(),
+                from: e.from.map(member),
+                to: member(e.to),
                 command: input(e.command),
                 pressure: state(e.pressure),
                 slip: output(e.slip),
@@ -993,6 +996,7 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
                 name: g.name.clone(),
                 powers: g.powers.map(output),
                 torques: g.torques.map(output),
+                members: g.ports.map(member),
             })
             .collect(),
         gear_ratios: table
