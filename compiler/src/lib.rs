@@ -22,6 +22,7 @@ pub mod diagnostic;
 pub mod equations;
 pub mod listing;
 pub mod parse;
+pub mod regularise;
 pub mod symbolic;
 pub mod topology;
 

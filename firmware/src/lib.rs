@@ -26,37 +26,44 @@
 //! its own target directory and checks that the archive's symbol table has
 //! no allocator symbols.
 #![no_std]
-#![forbid(unsafe_code)]
+// Safe Rust everywhere except the C interface (`ffi`), which allows
+// `unsafe` for its exported symbols and raw pointers only.
+#![deny(unsafe_code)]
 
 include!(concat!(env!("OUT_DIR"), "/nine_speed.rs"));
+include!(concat!(env!("OUT_DIR"), "/names.rs"));
 
 pub use nine_speed::{M, N, NineSpeed, input, state};
 pub use orrery_runtime::Error;
-use orrery_runtime::{InputSignals, Integrator, Method, Options, System};
+pub use orrery_runtime::Method;
+use orrery_runtime::{InputSignals, Integrator, Options, System};
 
 /// The control period of the firmware loop (s): 1 kHz. Commands are
 /// updated once per period.
 pub const PERIOD: f64 = 1e-3;
 
-/// Integration steps per control period.
-pub const SUBSTEPS: u32 = 50;
+/// The method of the firmware's fixed steps (see [`H`] for why a 1 ms
+/// step works and `BENCHMARKS.md` for the choice).
+pub const METHOD: Method = Method::Rodas4;
 
-/// The fixed integration step (s): 20 µs, [`PERIOD`] / [`SUBSTEPS`].
+/// The fixed integration step (s): one control period, 1 ms.
 ///
-/// Why so small: at FC1's lock-up (t ≈ 1.25 s of the take-off) the LuGre
-/// bristle of a sticking clutch is a very stiff spring whose slip crosses
-/// zero every few microseconds, and a Rosenbrock step that straddles the
-/// kink of |slip| sees a Jacobian of the wrong branch. Fixed-step Rodas4
-/// from the take-off state, the commands held over each step, blows up
-/// (non-finite stage values at t ≈ 1.25–1.29 s) with h = 1 ms, 0.5 ms,
-/// 0.2 ms, 0.1 ms and 50 µs, and reproduces the adaptive solution of the
-/// whole 3 s launch to 1e-7 with 40, 30, 25, 20 and 10 µs (the ignored test
-/// `step_sizes_through_the_lock_up`); fed the ramp continuously, 40 µs
-/// failed too. 20 µs keeps a margin of 2 to 2.5. (Rodas5P and ROS34PW2
-/// behave alike; the adaptive integrator takes steps down to a few µs at
-/// each zero crossing and 2–3 ms elsewhere.) See `BENCHMARKS.md` for the
-/// cost.
-pub const H: f64 = PERIOD / SUBSTEPS as f64;
+/// Why 1 ms works now: the model is generated through
+/// `orrery_compiler::regularise` (see `build.rs`), which replaces |ω_slip|
+/// by √(ω_slip² + ε²) (ε = 0.1 rad/s, the parameter `eps_slip`) and
+/// smooths the clamp force's max(·, 0) and the tire slip's
+/// max(|v|, v_min), with the Jacobian derived from the smoothed equations.
+/// With the exact |ω_slip| a Rosenbrock step that straddles a clutch's
+/// lock-up linearises the wrong branch of the kink, and the stiff bristle
+/// mode of the sticking clutch (a spring of ~10⁸ N·m/rad on inertias of
+/// ~0.01 kg·m², period ~70 µs) is amplified: the exact model needed 20 µs
+/// steps (it blew up at h = 50 µs … 1 ms, at t ≈ 1.25–1.29 s of the
+/// take-off). With the smoothed kink the step's single linearisation holds
+/// as long as the slip changes by no more than about ε within a step; the
+/// slip at FC1's lock-up falls by ~0.1 rad/s per ms, and fixed 1 ms steps
+/// of Rodas4, Rodas5P and ROS34PW2 alike fail for ε ≤ 0.03 rad/s and pass
+/// from 0.05 rad/s on (`tests/regularisation.rs`, `BENCHMARKS.md`).
+pub const H: f64 = PERIOD;
 
 /// Error tolerances of the step's error estimate (only reported; the fixed
 /// step has no error control).
@@ -149,7 +156,7 @@ impl Drive {
     /// The model with the declaration's parameters at state `x0`, t = 0,
     /// with all commands zero.
     pub fn new(x0: [f64; N]) -> Result<Self, Error> {
-        let opts = Options::fixed(Method::Rodas4, H).with_tol(TOL, TOL);
+        let opts = Options::fixed(METHOD, H).with_tol(TOL, TOL);
         Ok(Drive {
             model: NineSpeed::new(Commands::default()),
             integ: Integrator::new(opts)?,
@@ -164,9 +171,10 @@ impl Drive {
         self.model.inputs = commands;
     }
 
-    /// One Rodas4 step of [`H`]: returns the step's error estimate (≤ 1:
-    /// the adaptive integrator would have accepted it at [`TOL`]). On an
-    /// error the state is unchanged.
+    /// One control period: one step of [`H`] with the current commands.
+    /// Returns the step's error estimate (≤ 1: the adaptive integrator
+    /// would have accepted it at [`TOL`]; only reported). On an error the
+    /// state is unchanged.
     pub fn step(&mut self) -> Result<f64, Error> {
         let err = self.integ.step_fixed(&self.model, self.t, &mut self.x, H)?;
         self.steps += 1;
@@ -174,14 +182,20 @@ impl Drive {
         Ok(err)
     }
 
-    /// One control period: [`SUBSTEPS`] steps with the current commands;
-    /// returns the largest error estimate among them.
-    pub fn period(&mut self) -> Result<f64, Error> {
-        let mut max_err: f64 = 0.0;
-        for _ in 0..SUBSTEPS {
-            max_err = max_err.max(self.step()?);
-        }
-        Ok(max_err)
+    /// Replaces the state (the time is kept).
+    pub fn set_state(&mut self, x: [f64; N]) {
+        self.x = x;
+    }
+
+    /// The parameters (the declaration's values and the regularisation
+    /// widths), to change them before or between steps.
+    pub fn params_mut(&mut self) -> &mut nine_speed::Params {
+        &mut self.model.params
+    }
+
+    /// Every named output at the current time and state.
+    pub fn outputs(&self) -> nine_speed::Outputs {
+        self.model.outputs(self.t, &self.x)
     }
 
     /// The state.
@@ -221,7 +235,7 @@ pub fn launch(duration: f64) -> Result<LaunchResult, Error> {
     let mut max_err: f64 = 0.0;
     for _ in 0..periods {
         drive.set_commands(take_off_commands(drive.time()));
-        max_err = max_err.max(drive.period()?);
+        max_err = max_err.max(drive.step()?);
     }
     Ok(LaunchResult {
         x: drive.x,
@@ -245,6 +259,9 @@ fn panic(_info: &core::panic::PanicInfo) -> ! {
         core::hint::spin_loop();
     }
 }
+
+#[allow(unsafe_code)]
+pub mod ffi;
 
 #[cfg(test)]
 mod tests;
