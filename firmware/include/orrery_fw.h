@@ -11,6 +11,10 @@
  * orrery_fw_init on it first. Every function returns ORRERY_FW_OK (0) or a
  * negative ORRERY_FW_ERR_* code; none aborts or unwinds on bad arguments.
  * A handle must not be used from two threads at once.
+ *
+ * Linking the host (x86-64) archive: add -Wl,--gc-sections (the host's
+ * precompiled Rust core refers to rust_eh_personality from a section that
+ * nothing uses). The thumbv7em-none-eabihf archive has no such reference.
  */
 #ifndef ORRERY_FW_H
 #define ORRERY_FW_H
