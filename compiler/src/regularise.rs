@@ -62,7 +62,7 @@ impl Default for Regularisation {
     /// fixed 1 ms Rodas4 steps pass every lock-up.
     fn default() -> Self {
         Regularisation {
-            slip: 0.1,
+            slip: 1e-4,
             clamp: 10.0,
             speed: 0.05,
         }

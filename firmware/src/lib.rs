@@ -65,9 +65,118 @@ pub const METHOD: Method = Method::Rodas4;
 /// from 0.05 rad/s on (`tests/regularisation.rs`, `BENCHMARKS.md`).
 pub const H: f64 = PERIOD;
 
-/// Error tolerances of the step's error estimate (only reported; the fixed
-/// step has no error control).
-pub const TOL: f64 = 1e-6;
+/// Relative tolerance of the step's error test (see [`fixed_step`]): a
+/// step whose embedded error estimate exceeds it is redone in substeps.
+pub const TOL: f64 = 1e-3;
+
+/// The most substeps a control period is split into (2, 4, … up to this).
+pub const MAX_SUBSTEPS: u32 = 64;
+
+/// Absolute tolerance scale of a state by its name's prefix (speeds rad/s
+/// and m/s, twists, bristle states, pressures, energies), as the simulator
+/// scales its atol.
+fn atol_scale(name: &str) -> f64 {
+    let prefix = name.split('_').next().unwrap_or("");
+    match prefix {
+        "theta" => 1e-3,
+        "z" => 1e-5,
+        "p" => 1e5,
+        "phi" => 1e-1,
+        _ => 1.0,
+    }
+}
+
+/// The options of the firmware's fixed steps for a model with these state
+/// names: [`METHOD`], h = [`H`], rtol = [`TOL`], atol = [`TOL`] × the
+/// state's scale.
+pub fn fixed_options<const NS: usize>(names: &[&str; NS]) -> Options<NS> {
+    let mut atol = [0.0; NS];
+    for (a, n) in atol.iter_mut().zip(names) {
+        *a = TOL * atol_scale(n);
+    }
+    Options::fixed(METHOD, H).with_tol_per_component([TOL; NS], atol)
+}
+
+/// What one control period took.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// Steps the period was integrated with: 1, or 2 … [`MAX_SUBSTEPS`].
+    pub substeps: u32,
+    /// The largest error estimate of the accepted step(s) (≤ 1 unless
+    /// [`MAX_SUBSTEPS`] were needed).
+    pub error: f64,
+}
+
+/// One control period of length `h` from (t, x): one Rosenbrock step, or,
+/// if that step fails or its embedded error estimate exceeds 1 (at
+/// [`TOL`]), the period again from the same state in 2, 4, … up to
+/// [`MAX_SUBSTEPS`] equal substeps, until every substep passes (at
+/// [`MAX_SUBSTEPS`] any finite result is accepted). On an error `x` is
+/// unchanged.
+///
+/// Why the fallback: the regularised model (see [`H`]) makes the 1 ms step
+/// pass everywhere except at the few violent lock-ups, where a clutch
+/// grabs within a fraction of a millisecond (the on-coming FC2 of the 4→5
+/// shift: its slip falls by 6 rad/s per ms) and no single linearisation
+/// spans the transition. The error estimate flags exactly those periods
+/// (its median is ~1e-8 of the tolerance elsewhere): 5 of 3000 periods in
+/// the take-off and the shift, 37 of 100 000 in the full-throttle run
+/// (`tests/fixed_step.rs`).
+pub fn fixed_step<S: System<NS>, const NS: usize>(
+    integ: &mut Integrator<NS>,
+    sys: &S,
+    t: f64,
+    x: &mut [f64; NS],
+    h: f64,
+) -> Result<StepInfo, Error> {
+    let start = *x;
+    let mut last_err = None;
+    match integ.step_fixed(sys, t, x, h) {
+        Ok(e) if e <= 1.0 => {
+            return Ok(StepInfo {
+                substeps: 1,
+                error: e,
+            });
+        }
+        Ok(_) => *x = start,
+        Err(e) => last_err = Some(e),
+    }
+    let mut n = 2;
+    while n <= MAX_SUBSTEPS {
+        let hs = h / n as f64;
+        let mut y = start;
+        let mut worst: f64 = 0.0;
+        let mut passed = true;
+        for j in 0..n {
+            match integ.step_fixed(sys, t + j as f64 * hs, &mut y, hs) {
+                Ok(e) if e <= 1.0 || n == MAX_SUBSTEPS => worst = worst.max(e),
+                Ok(_) => {
+                    passed = false;
+                    break;
+                }
+                Err(e) => {
+                    last_err = Some(e);
+                    passed = false;
+                    break;
+                }
+            }
+        }
+        if passed {
+            *x = y;
+            return Ok(StepInfo {
+                substeps: n,
+                error: worst,
+            });
+        }
+        n *= 2;
+    }
+    *x = start;
+    Err(last_err.unwrap_or(Error::NonFinite {
+        t,
+        index: 0,
+        quantity: orrery_runtime::Quantity::State,
+    }))
+}
 
 /// Engine speed at the start of the take-off: 1000 rpm in rad/s.
 pub const OMEGA_IN_0: f64 = 104.72;
@@ -156,7 +265,7 @@ impl Drive {
     /// The model with the declaration's parameters at state `x0`, t = 0,
     /// with all commands zero.
     pub fn new(x0: [f64; N]) -> Result<Self, Error> {
-        let opts = Options::fixed(METHOD, H).with_tol(TOL, TOL);
+        let opts = fixed_options(&nine_speed::STATE_NAMES);
         Ok(Drive {
             model: NineSpeed::new(Commands::default()),
             integ: Integrator::new(opts)?,
@@ -171,15 +280,14 @@ impl Drive {
         self.model.inputs = commands;
     }
 
-    /// One control period: one step of [`H`] with the current commands.
-    /// Returns the step's error estimate (≤ 1: the adaptive integrator
-    /// would have accepted it at [`TOL`]; only reported). On an error the
-    /// state is unchanged.
-    pub fn step(&mut self) -> Result<f64, Error> {
-        let err = self.integ.step_fixed(&self.model, self.t, &mut self.x, H)?;
+    /// One control period: [`fixed_step`] over [`H`] with the current
+    /// commands (one step, or substeps at a violent lock-up). On an error
+    /// the state and time are unchanged.
+    pub fn step(&mut self) -> Result<StepInfo, Error> {
+        let info = fixed_step(&mut self.integ, &self.model, self.t, &mut self.x, H)?;
         self.steps += 1;
         self.t = self.steps as f64 * H;
-        Ok(err)
+        Ok(info)
     }
 
     /// Replaces the state (the time is kept).
@@ -235,7 +343,7 @@ pub fn launch(duration: f64) -> Result<LaunchResult, Error> {
     let mut max_err: f64 = 0.0;
     for _ in 0..periods {
         drive.set_commands(take_off_commands(drive.time()));
-        max_err = max_err.max(drive.step()?);
+        max_err = max_err.max(drive.step()?.error);
     }
     Ok(LaunchResult {
         x: drive.x,

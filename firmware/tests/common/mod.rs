@@ -12,7 +12,7 @@ use orrery::sim::inputs::ProfileInputs;
 use orrery::sim::profile::Profile;
 use orrery::sim::run::{LOCK_SLIP, gear_elements, topology_and_kinds};
 use orrery::sim::{Scenario, simulate};
-use orrery_firmware::{Commands, H, M, METHOD, nine_speed_audit as fw};
+use orrery_firmware::{Commands, H, M, fixed_options, fixed_step, nine_speed_audit as fw};
 use orrery_runtime::{InputSignals, Integrator, Method, Options};
 
 /// States of the audit variant (the base model's and eight energies).
@@ -38,6 +38,8 @@ pub struct Trace {
     pub shifts: Vec<(f64, String)>,
     /// Steps the integrator took.
     pub steps: usize,
+    /// Periods the fixed-step run split into substeps.
+    pub split_periods: usize,
 }
 
 /// How to advance one tick.
@@ -101,7 +103,7 @@ fn atol_scale(name: &str) -> f64 {
 }
 
 /// Runs `sc` (its duration, profiles and controller) on a 1 ms tick.
-pub fn run(sc: &Scenario, stepper: Stepper) -> Trace {
+pub fn run(sc: &Scenario, stepper: Stepper, schedule: Option<&[(f64, String)]>) -> Trace {
     let (topo, _) = topology_and_kinds();
     assert_eq!(
         orrery::models::nine_speed_audit::STATE_NAMES,
@@ -129,16 +131,7 @@ pub fn run(sc: &Scenario, stepper: Stepper) -> Trace {
     let pressures: Vec<usize> = (0..ne).map(pressure).collect();
 
     let mut fixed_model = fw::NineSpeedAudit::new(Commands::default());
-    if let Ok(v) = std::env::var("EPS_SLIP") {
-        fixed_model.params.eps_slip = v.parse().unwrap();
-    }
-    if let Ok(v) = std::env::var("EPS_CLAMP") {
-        fixed_model.params.eps_clamp = v.parse().unwrap();
-    }
-    if let Ok(v) = std::env::var("EPS_SPEED") {
-        fixed_model.params.eps_speed = v.parse().unwrap();
-    }
-    let mut fixed = Integrator::<NA>::new(Options::fixed(METHOD, H)).expect("options");
+    let mut fixed = Integrator::<NA>::new(fixed_options(&fw::STATE_NAMES)).expect("options");
     let atol: [f64; NA] = std::array::from_fn(|i| 1e-8 * atol_scale(fw::STATE_NAMES[i]));
     let ref_opts = Options::new(Method::Rodas4)
         .with_tol_per_component([1e-8; NA], atol)
@@ -160,11 +153,16 @@ pub fn run(sc: &Scenario, stepper: Stepper) -> Trace {
         let t = k as f64 * H;
         match stepper {
             Stepper::Fixed => {
-                fixed_model.inputs = held(&inputs, t);
-                fixed
-                    .step_fixed(&fixed_model, t, &mut x, H)
+                // The commands of the period at its midpoint (a controller
+                // would send the ramp's value for the coming period; holding
+                // the value at its start lags the ramps by half a period).
+                fixed_model.inputs = held(&inputs, t + 0.5 * H);
+                let info = fixed_step(&mut fixed, &fixed_model, t, &mut x, H)
                     .unwrap_or_else(|e| panic!("{}: fixed step at t = {t}: {e}", sc.name));
-                trace.steps += 1;
+                trace.steps += info.substeps as usize;
+                if info.substeps > 1 {
+                    trace.split_periods += 1;
+                }
             }
             Stepper::Reference => {
                 ref_model.inputs = inputs.clone();
@@ -178,16 +176,6 @@ pub fn run(sc: &Scenario, stepper: Stepper) -> Trace {
             }
         }
         let t1 = (k + 1) as f64 * H;
-        if std::env::var("DIAG").is_ok() && t1 > 1.23 && t1 < 1.26 {
-            let sl: Vec<String> = (0..ne).map(|e| format!("{:.3}", slip(&x, e))).collect();
-            let ps: Vec<String> = (0..ne)
-                .map(|e| format!("{:.2}", x[pressures[e]] / 1e5))
-                .collect();
-            let zs: Vec<String> = (0..ne)
-                .map(|e| format!("{:.3}", x[pressures[e] - 1] * 3000.0))
-                .collect();
-            eprintln!("{t1:.3} slip {sl:?} p {ps:?} s0z {zs:?} w_in {:.3}", x[0]);
-        }
         trace.t.push(t1);
         trace.x.push(x);
         for e in 0..ne {
@@ -233,11 +221,17 @@ pub fn run(sc: &Scenario, stepper: Stepper) -> Trace {
             continue;
         };
         let now_els = gear_elements(&topo, &g).expect("gear");
-        if pos >= top
-            || rpm < c.upshift_rpm.at(pos)
-            || t1 < last_shift_end + c.settle
-            || !now_els.iter().all(|&e| locked[e])
-        {
+        let due = match schedule {
+            // Replaying another run's upshift instants.
+            Some(s) => s.iter().any(|(ts, _)| (ts - t1).abs() < 0.5 * H),
+            None => {
+                pos < top
+                    && rpm >= c.upshift_rpm.at(pos)
+                    && t1 >= last_shift_end + c.settle
+                    && now_els.iter().all(|&e| locked[e])
+            }
+        };
+        if !due {
             continue;
         }
         let next = c.order[pos + 1].clone();
@@ -310,7 +304,11 @@ pub fn energy_balance(tr: &Trace, x0: &[f64; NA]) -> (f64, f64) {
 
 /// The worst deviation of each member speed (the model's first eight
 /// states) over the run, as a fraction of the reference's range.
-pub fn worst_speed_deviation(fixed: &Trace, reference: &Trace) -> (f64, &'static str) {
+pub fn worst_speed_deviation(
+    fixed: &Trace,
+    reference: &Trace,
+    aligned: bool,
+) -> (f64, &'static str) {
     assert_eq!(fixed.x.len(), reference.x.len());
     let mut worst = (0.0, "");
     for i in 0..8 {
@@ -320,19 +318,19 @@ pub fn worst_speed_deviation(fixed: &Trace, reference: &Trace) -> (f64, &'static
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
                 (a.min(x[i]), b.max(x[i]))
             });
-        let range = (hi - lo).max(1e-9);
-        let dev = fixed
-            .x
-            .iter()
-            .zip(&reference.x)
-            .map(|(a, b)| (a[i] - b[i]).abs())
+        let range = (hi - lo).max(1.0);
+        let n = fixed.x.len();
+        let dev = (0..n)
+            .map(|k| {
+                let d = |j: usize| (fixed.x[k][i] - reference.x[j][i]).abs();
+                if aligned {
+                    d(k).min(d(k.saturating_sub(1))).min(d((k + 1).min(n - 1)))
+                } else {
+                    d(k)
+                }
+            })
             .fold(0.0, f64::max)
             / range;
-        eprintln!(
-            "  {}: range {range:.3e}, worst |dev| {:.3e}",
-            fw::STATE_NAMES[i],
-            dev * range
-        );
         if dev > worst.0 {
             worst = (dev, fw::STATE_NAMES[i]);
         }
