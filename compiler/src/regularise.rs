@@ -267,3 +267,111 @@ pub fn generate_file(
     codegen::format_file(&tokens, file_name)
         .map_err(|e| format!("{file_name}: internal error: generated code does not parse: {e}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SOURCE: &str = include_str!("../../models/nine_speed.gear");
+
+    #[test]
+    fn every_kink_of_the_nine_speed_model_is_replaced() {
+        let base = compile_str(SOURCE).expect("the model compiles");
+        let mut eq = equations::derive(&base.topology);
+        let applied = regularise(&mut eq, &Regularisation::default());
+        // One |slip| and one clamp force per shift element, one tire slip
+        // per wheel.
+        assert_eq!(
+            applied,
+            Applied {
+                slip: 6,
+                clamp: 6,
+                speed: 2
+            }
+        );
+        // What remains: drag's v·|v| (C¹) only.
+        let ex = eq.expand();
+        let mut abs = 0;
+        let mut maxes = 0;
+        for n in eq.graph.reachable(&ex.rhs) {
+            match eq.graph.node(n) {
+                Node::Func(Func::Abs, _) => abs += 1,
+                Node::Max(_) => maxes += 1,
+                _ => {}
+            }
+        }
+        assert_eq!(
+            (abs, maxes),
+            (1, 0),
+            "one |v| (drag's, also under the tires' smooth max), no max"
+        );
+        for name in ["eps_slip", "eps_clamp", "eps_speed"] {
+            assert!(eq.params.iter().any(|p| p.name == name), "{name}");
+        }
+    }
+
+    #[test]
+    fn a_zero_width_leaves_the_model_exact() {
+        let base = compile_str(SOURCE).expect("the model compiles");
+        let mut eq = equations::derive(&base.topology);
+        let none = Regularisation {
+            slip: 0.0,
+            clamp: 0.0,
+            speed: 0.0,
+        };
+        assert_eq!(regularise(&mut eq, &none), Applied::default());
+        assert_eq!(eq.params.len(), base.equations.params.len());
+    }
+
+    /// The Jacobian is the derivative of the smoothed equations, also where
+    /// the exact model has its kinks (every clutch at zero slip, a clamp
+    /// force at the kiss point): central differences of the interpreted
+    /// right-hand side agree with it.
+    #[test]
+    fn the_jacobian_is_exact_at_the_kinks() {
+        let (model, _) =
+            compile_regularised(SOURCE, &Regularisation::default(), false).expect("compiles");
+        let it = model.interpreter();
+        let n = model.equations.states.len();
+        let m = model.equations.inputs.len();
+        let mut x = vec![0.0; n];
+        let state = |name: &str| model.equations.state_index(name).expect(name);
+        // The take-off state (kinematically consistent, so the stiff
+        // gear-set torques are zero and the differences are not swamped by
+        // round-off): FC2 and FC4 at zero slip, FC1's pressure at the kiss
+        // point.
+        x[state("omega_in")] = 100.0;
+        x[state("omega_b2")] = 100.0 / (1.0 + 122.0 / 42.0);
+        x[state("p_FC1")] = 1e5;
+        x[state("p_FC2")] = 20e5;
+        x[state("p_FC4")] = 20e5;
+        x[state("z_FC2")] = 1e-5;
+        x[state("v_vehicle")] = 0.5;
+        let u = vec![0.5; m];
+        let du = vec![0.0; m];
+        let jac = it.jacobian(0.0, &x, &u, &du);
+        for j in 0..n {
+            // A difference step on the state's own scale.
+            let typical = match model.equations.states[j].name.split('_').next() {
+                Some("p") => 1e5,
+                Some("z") => 1e-5,
+                Some("theta") => 1e-3,
+                _ => 1.0,
+            };
+            let d = 1e-7 * (x[j].abs() + typical);
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[j] += d;
+            xm[j] -= d;
+            let (fp, fm) = (it.rhs(0.0, &xp, &u, &du), it.rhs(0.0, &xm, &u, &du));
+            for i in 0..n {
+                let fd = (fp[i] - fm[i]) / (2.0 * d);
+                let tol = 1e-5 * jac[i][j].abs().max(fd.abs()) + 1e-6;
+                assert!(
+                    jac[i][j].is_finite() && (jac[i][j] - fd).abs() <= tol.max(1e-4 * fd.abs()),
+                    "∂f{i}/∂x{j}: analytic {}, central difference {fd}",
+                    jac[i][j]
+                );
+            }
+        }
+    }
+}
