@@ -69,7 +69,8 @@ pub const H: f64 = PERIOD;
 /// step whose embedded error estimate exceeds it is redone in substeps.
 pub const TOL: f64 = 1e-3;
 
-/// The most substeps a control period is split into (2, 4, … up to this).
+/// The most steps (accepted and rejected) the adaptive fallback of
+/// [`fixed_step`] may take within one control period.
 pub const MAX_SUBSTEPS: u32 = 64;
 
 /// Absolute tolerance scale of a state by its name's prefix (speeds rad/s
@@ -100,82 +101,66 @@ pub fn fixed_options<const NS: usize>(names: &[&str; NS]) -> Options<NS> {
 /// What one control period took.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInfo {
-    /// Steps the period was integrated with: 1, or 2 … [`MAX_SUBSTEPS`].
+    /// Steps the period was integrated with: 1, or 1 + the adaptive
+    /// fallback's steps (accepted and rejected).
     pub substeps: u32,
-    /// The largest error estimate of the accepted step(s) (≤ 1 unless
-    /// [`MAX_SUBSTEPS`] were needed).
+    /// The error estimate of the 1 ms step (> 1 if the period fell back).
     pub error: f64,
 }
 
-/// One control period of length `h` from (t, x): one Rosenbrock step, or,
-/// if that step fails or its embedded error estimate exceeds 1 (at
-/// [`TOL`]), the period again from the same state in 2, 4, … up to
-/// [`MAX_SUBSTEPS`] equal substeps, until every substep passes (at
-/// [`MAX_SUBSTEPS`] any finite result is accepted). On an error `x` is
-/// unchanged.
+/// One control period of length `h` from (t, x): one Rosenbrock step with
+/// the integrator's fixed-step options (see [`fixed_options`]), or, if that
+/// step fails or its embedded error estimate exceeds 1, the period again
+/// from the same state with the adaptive integrator (same method and
+/// tolerances, first step h/8, at most h, at most [`MAX_SUBSTEPS`] steps).
+/// On an error `x` is unchanged.
 ///
 /// Why the fallback: the regularised model (see [`H`]) makes the 1 ms step
 /// pass everywhere except at the few violent lock-ups, where a clutch
 /// grabs within a fraction of a millisecond (the on-coming FC2 of the 4→5
 /// shift: its slip falls by 6 rad/s per ms) and no single linearisation
 /// spans the transition. The error estimate flags exactly those periods
-/// (its median is ~1e-8 of the tolerance elsewhere): 5 of 3000 periods in
-/// the take-off and the shift, 37 of 100 000 in the full-throttle run
-/// (`tests/fixed_step.rs`).
+/// (its median is ~1e-8 of the tolerance elsewhere): about 5 of 3000
+/// periods in the take-off and in the shift, a few dozen of 100 000 in the
+/// full-throttle run (`tests/fixed_step.rs`).
 pub fn fixed_step<S: System<NS>, const NS: usize>(
     integ: &mut Integrator<NS>,
-    sys: &S,
+    sys: &mut S,
     t: f64,
     x: &mut [f64; NS],
     h: f64,
 ) -> Result<StepInfo, Error> {
     let start = *x;
-    let mut last_err = None;
-    match integ.step_fixed(sys, t, x, h) {
+    let error = match integ.step_fixed(sys, t, x, h) {
         Ok(e) if e <= 1.0 => {
             return Ok(StepInfo {
                 substeps: 1,
                 error: e,
             });
         }
-        Ok(_) => *x = start,
-        Err(e) => last_err = Some(e),
-    }
-    let mut n = 2;
-    while n <= MAX_SUBSTEPS {
-        let hs = h / n as f64;
-        let mut y = start;
-        let mut worst: f64 = 0.0;
-        let mut passed = true;
-        for j in 0..n {
-            match integ.step_fixed(sys, t + j as f64 * hs, &mut y, hs) {
-                Ok(e) if e <= 1.0 || n == MAX_SUBSTEPS => worst = worst.max(e),
-                Ok(_) => {
-                    passed = false;
-                    break;
-                }
-                Err(e) => {
-                    last_err = Some(e);
-                    passed = false;
-                    break;
-                }
-            }
-        }
-        if passed {
-            *x = y;
-            return Ok(StepInfo {
-                substeps: n,
-                error: worst,
-            });
-        }
-        n *= 2;
-    }
+        Ok(e) => e,
+        Err(_) => f64::INFINITY,
+    };
     *x = start;
-    Err(last_err.unwrap_or(Error::NonFinite {
-        t,
-        index: 0,
-        quantity: orrery_runtime::Quantity::State,
-    }))
+    let fixed = *integ.options();
+    let mut adaptive = fixed;
+    adaptive.fixed_step = None;
+    adaptive.h0 = Some(h / 8.0);
+    adaptive.hmax = Some(h);
+    adaptive.max_steps = MAX_SUBSTEPS as usize;
+    integ.set_options(adaptive)?;
+    let run = integ.integrate(sys, t, x, t + h, &mut ());
+    integ.set_options(fixed)?;
+    match run {
+        Ok(stats) => Ok(StepInfo {
+            substeps: 1 + stats.steps as u32,
+            error,
+        }),
+        Err(e) => {
+            *x = start;
+            Err(e)
+        }
+    }
 }
 
 /// Engine speed at the start of the take-off: 1000 rpm in rad/s.
@@ -284,7 +269,7 @@ impl Drive {
     /// commands (one step, or substeps at a violent lock-up). On an error
     /// the state and time are unchanged.
     pub fn step(&mut self) -> Result<StepInfo, Error> {
-        let info = fixed_step(&mut self.integ, &self.model, self.t, &mut self.x, H)?;
+        let info = fixed_step(&mut self.integ, &mut self.model, self.t, &mut self.x, H)?;
         self.steps += 1;
         self.t = self.steps as f64 * H;
         Ok(info)

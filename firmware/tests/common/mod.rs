@@ -157,7 +157,7 @@ pub fn run(sc: &Scenario, stepper: Stepper, schedule: Option<&[(f64, String)]>) 
                 // would send the ramp's value for the coming period; holding
                 // the value at its start lags the ramps by half a period).
                 fixed_model.inputs = held(&inputs, t + 0.5 * H);
-                let info = fixed_step(&mut fixed, &fixed_model, t, &mut x, H)
+                let info = fixed_step(&mut fixed, &mut fixed_model, t, &mut x, H)
                     .unwrap_or_else(|e| panic!("{}: fixed step at t = {t}: {e}", sc.name));
                 trace.steps += info.substeps as usize;
                 if info.substeps > 1 {
