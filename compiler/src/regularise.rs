@@ -178,15 +178,15 @@ fn smooth_max(g: &mut ExprGraph, a: Expr, b: Option<Expr>, eps: Expr) -> Expr {
     g.scale(0.5, s)
 }
 
+/// A rewrite rule for [`rewrite`]: the graph, the original node, its
+/// rewritten children; `Some(replacement)` or `None` to keep the node.
+pub type Rule<'a> = dyn FnMut(&mut ExprGraph, &Node, &[Expr]) -> Option<Expr> + 'a;
+
 /// Rebuilds `e` bottom-up: every node is first rebuilt with its rewritten
 /// children (through the smart constructors, so the result is canonical),
 /// then offered to `f` with the original node and the new children; `f`
 /// returns `Some(replacement)` or `None` to keep the rebuilt node.
-pub fn rewrite(
-    g: &mut ExprGraph,
-    e: Expr,
-    f: &mut dyn FnMut(&mut ExprGraph, &Node, &[Expr]) -> Option<Expr>,
-) -> Expr {
+pub fn rewrite(g: &mut ExprGraph, e: Expr, f: &mut Rule<'_>) -> Expr {
     let order = g.reachable(&[e]);
     let mut map: HashMap<Expr, Expr> = HashMap::with_capacity(order.len());
     for n in order {

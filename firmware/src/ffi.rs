@@ -18,6 +18,12 @@
 //! aligned; a name: NUL-terminated; an array: `n` doubles), and a handle is
 //! not used from two threads at once.
 
+// The entry points are safe `extern "C"` functions although they take raw
+// pointers: they are called from C, which has no `unsafe`, and their
+// contract (null or valid pointers) is the module's, above; every pointer is
+// checked for null and dereferenced in one commented `unsafe` block.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
+
 use crate::{Commands, Drive, N, OUTPUTS_CNAMES, PARAMS_CNAMES, STATES_CNAMES, nine_speed};
 use crate::{INPUTS_CNAMES, param_mut, take_off_state};
 use core::ffi::{CStr, c_char};
