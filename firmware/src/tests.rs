@@ -86,6 +86,23 @@ fn probed_step(integ: &mut Integrator<N>, model: &NineSpeed<Probe>, x: &mut [f64
     base - model.inputs.lowest.get()
 }
 
+/// The adaptive fallback of a period (what `fixed_step` runs when the 1 ms
+/// step is flagged) from a fresh frame; returns the stack depth it reached.
+#[inline(never)]
+fn probed_fallback(
+    integ: &mut Integrator<N>,
+    model: &mut NineSpeed<Probe>,
+    x: &mut [f64; N],
+) -> usize {
+    let marker = 0u8;
+    let base = core::hint::black_box(&marker) as *const u8 as usize;
+    model.inputs.lowest.set(usize::MAX);
+    integ
+        .integrate(model, 0.0, x, H, &mut ())
+        .expect("the period");
+    base - model.inputs.lowest.get()
+}
+
 #[test]
 fn a_step_needs_a_few_kilobytes_of_stack() {
     let mut integ = std::boxed::Box::new(
@@ -104,6 +121,15 @@ fn a_step_needs_a_few_kilobytes_of_stack() {
          size_of::<Integrator<N>>() = {integ_size}, size_of::<Drive>() = {drive_size}"
     );
     assert!(depth > 0 && depth < 16 * 1024, "{depth}");
+    let mut adaptive = std::boxed::Box::new(
+        Integrator::<N>::new(Options::new(METHOD).with_tol(TOL, TOL).with_hmax(H))
+            .expect("valid options"),
+    );
+    let mut model = model;
+    let mut x = take_off_state();
+    let fallback = probed_fallback(&mut adaptive, &mut model, &mut x);
+    eprintln!("stack below the caller's frame in the adaptive fallback: {fallback} bytes");
+    assert!(fallback > 0 && fallback < 16 * 1024, "{fallback}");
 
     // And a step really runs on a small stack: a thread with 64 KiB (the
     // Drive, about 20 KB, lives on it too).
