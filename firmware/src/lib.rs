@@ -7,7 +7,9 @@
 //! ([`H`], one control period) by [`Drive::step`], the inputs held constant
 //! over each period ([`Commands`], a zero-order hold). [`launch`] runs the
 //! paper's take-off (1st gear: FC2 and FC4 applied, FC1 engaged by a
-//! pressure ramp at full throttle) through such a loop.
+//! pressure ramp at full throttle) through such a loop. [`ffi`] is the
+//! same loop behind `extern "C"` functions (header
+//! `firmware/include/orrery_fw.h`).
 //!
 //! # Building it as a static library
 //!
@@ -48,25 +50,25 @@ pub const METHOD: Method = Method::Rodas4;
 
 /// The fixed integration step (s): one control period, 1 ms.
 ///
-/// Why 1 ms works now: the model is generated through
-/// `orrery_compiler::regularise` (see `build.rs`), which replaces |ω_slip|
-/// by √(ω_slip² + ε²) (ε = 0.1 rad/s, the parameter `eps_slip`) and
-/// smooths the clamp force's max(·, 0) and the tire slip's
-/// max(|v|, v_min), with the Jacobian derived from the smoothed equations.
-/// With the exact |ω_slip| a Rosenbrock step that straddles a clutch's
-/// lock-up linearises the wrong branch of the kink, and the stiff bristle
-/// mode of the sticking clutch (a spring of ~10⁸ N·m/rad on inertias of
+/// Why 1 ms works now (measured; `BENCHMARKS.md`, "Firmware"): with the
+/// exact |ω_slip| a Rosenbrock step that straddles a clutch's lock-up
+/// linearises the wrong branch of the kink, and the stiff bristle mode of
+/// the sticking clutch (a spring of ~10⁸ N·m/rad on inertias of
 /// ~0.01 kg·m², period ~70 µs) is amplified: the exact model needed 20 µs
-/// steps (it blew up at h = 50 µs … 1 ms, at t ≈ 1.25–1.29 s of the
-/// take-off). With the smoothed kink the step's single linearisation holds
-/// as long as the slip changes by no more than about ε within a step; the
-/// slip at FC1's lock-up falls by ~0.1 rad/s per ms, and fixed 1 ms steps
-/// of Rodas4, Rodas5P and ROS34PW2 alike fail for ε ≤ 0.03 rad/s and pass
-/// from 0.05 rad/s on (`tests/regularisation.rs`, `BENCHMARKS.md`).
+/// steps. The model here is generated through `orrery_compiler::regularise`
+/// (see `build.rs`): |ω_slip| → √(ω_slip² + ε²) with ε = 1e-4 rad/s (the
+/// parameter `eps_slip`), the clamp force's max(·, 0) and the tire slip's
+/// max(|v|, v_min) smoothed, the Jacobian derived from the smoothed
+/// equations. That makes the stick phases smooth for a 1 ms step; the few
+/// lock-ups that are too fast for any single linearisation (a clutch that
+/// grabs within a fraction of a millisecond) are caught by the step's error
+/// estimate and redone adaptively by [`fixed_step`]
+/// (`tests/regularisation.rs`, `tests/fixed_step.rs`).
 pub const H: f64 = PERIOD;
 
 /// Relative tolerance of the step's error test (see [`fixed_step`]): a
-/// step whose embedded error estimate exceeds it is redone in substeps.
+/// period whose 1 ms step's embedded error estimate exceeds it is redone
+/// adaptively.
 pub const TOL: f64 = 1e-3;
 
 /// The most steps (accepted and rejected) the adaptive fallback of
