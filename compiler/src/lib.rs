@@ -24,6 +24,7 @@ pub mod equations;
 pub mod interpret;
 pub mod listing;
 pub mod parse;
+pub mod regularise;
 pub mod symbolic;
 pub mod topology;
 

@@ -7,7 +7,9 @@
 //! ([`H`], one control period) by [`Drive::step`], the inputs held constant
 //! over each period ([`Commands`], a zero-order hold). [`launch`] runs the
 //! paper's take-off (1st gear: FC2 and FC4 applied, FC1 engaged by a
-//! pressure ramp at full throttle) through such a loop.
+//! pressure ramp at full throttle) through such a loop. [`ffi`] is the
+//! same loop behind `extern "C"` functions (header
+//! `firmware/include/orrery_fw.h`).
 //!
 //! # Building it as a static library
 //!
@@ -26,41 +28,142 @@
 //! its own target directory and checks that the archive's symbol table has
 //! no allocator symbols.
 #![no_std]
-#![forbid(unsafe_code)]
+// Safe Rust everywhere except the C interface (`ffi`), which allows
+// `unsafe` for its exported symbols and raw pointers only.
+#![deny(unsafe_code)]
 
 include!(concat!(env!("OUT_DIR"), "/nine_speed.rs"));
+include!(concat!(env!("OUT_DIR"), "/names.rs"));
 
 pub use nine_speed::{M, N, NineSpeed, input, state};
 pub use orrery_runtime::Error;
-use orrery_runtime::{InputSignals, Integrator, Method, Options, System};
+pub use orrery_runtime::Method;
+use orrery_runtime::{InputSignals, Integrator, Options, System};
 
 /// The control period of the firmware loop (s): 1 kHz. Commands are
 /// updated once per period.
 pub const PERIOD: f64 = 1e-3;
 
-/// Integration steps per control period.
-pub const SUBSTEPS: u32 = 50;
+/// The method of the firmware's fixed steps (see [`H`] for why a 1 ms
+/// step works and `BENCHMARKS.md` for the choice).
+pub const METHOD: Method = Method::Rodas4;
 
-/// The fixed integration step (s): 20 µs, [`PERIOD`] / [`SUBSTEPS`].
+/// The fixed integration step (s): one control period, 1 ms.
 ///
-/// Why so small: at FC1's lock-up (t ≈ 1.25 s of the take-off) the LuGre
-/// bristle of a sticking clutch is a very stiff spring whose slip crosses
-/// zero every few microseconds, and a Rosenbrock step that straddles the
-/// kink of |slip| sees a Jacobian of the wrong branch. Fixed-step Rodas4
-/// from the take-off state, the commands held over each step, blows up
-/// (non-finite stage values at t ≈ 1.25–1.29 s) with h = 1 ms, 0.5 ms,
-/// 0.2 ms, 0.1 ms and 50 µs, and reproduces the adaptive solution of the
-/// whole 3 s launch to 1e-7 with 40, 30, 25, 20 and 10 µs (the ignored test
-/// `step_sizes_through_the_lock_up`); fed the ramp continuously, 40 µs
-/// failed too. 20 µs keeps a margin of 2 to 2.5. (Rodas5P and ROS34PW2
-/// behave alike; the adaptive integrator takes steps down to a few µs at
-/// each zero crossing and 2–3 ms elsewhere.) See `BENCHMARKS.md` for the
-/// cost.
-pub const H: f64 = PERIOD / SUBSTEPS as f64;
+/// Why 1 ms works now (measured; `BENCHMARKS.md`, "Firmware"): with the
+/// exact |ω_slip| a Rosenbrock step that straddles a clutch's lock-up
+/// linearises the wrong branch of the kink, and the stiff bristle mode of
+/// the sticking clutch (a spring of ~10⁸ N·m/rad on inertias of
+/// ~0.01 kg·m², period ~70 µs) is amplified: the exact model needed 20 µs
+/// steps. The model here is generated through `orrery_compiler::regularise`
+/// (see `build.rs`): |ω_slip| → √(ω_slip² + ε²) with ε = 1e-4 rad/s (the
+/// parameter `eps_slip`), the clamp force's max(·, 0) and the tire slip's
+/// max(|v|, v_min) smoothed, the Jacobian derived from the smoothed
+/// equations. That makes the stick phases smooth for a 1 ms step; the few
+/// lock-ups that are too fast for any single linearisation (a clutch that
+/// grabs within a fraction of a millisecond) are caught by the step's error
+/// estimate and redone adaptively by [`fixed_step`]
+/// (`tests/regularisation.rs`, `tests/fixed_step.rs`).
+pub const H: f64 = PERIOD;
 
-/// Error tolerances of the step's error estimate (only reported; the fixed
-/// step has no error control).
-pub const TOL: f64 = 1e-6;
+/// Relative tolerance of the step's error test (see [`fixed_step`]): a
+/// period whose 1 ms step's embedded error estimate exceeds it is redone
+/// adaptively.
+pub const TOL: f64 = 1e-3;
+
+/// The most steps (accepted and rejected) the adaptive fallback of
+/// [`fixed_step`] may take within one control period.
+pub const MAX_SUBSTEPS: u32 = 64;
+
+/// Absolute tolerance scale of a state by its name's prefix (speeds rad/s
+/// and m/s, twists, bristle states, pressures, energies), as the simulator
+/// scales its atol.
+fn atol_scale(name: &str) -> f64 {
+    let prefix = name.split('_').next().unwrap_or("");
+    match prefix {
+        "theta" => 1e-3,
+        "z" => 1e-5,
+        "p" => 1e5,
+        "phi" => 1e-1,
+        _ => 1.0,
+    }
+}
+
+/// The options of the firmware's fixed steps for a model with these state
+/// names: [`METHOD`], h = [`H`], rtol = [`TOL`], atol = [`TOL`] × the
+/// state's scale.
+pub fn fixed_options<const NS: usize>(names: &[&str; NS]) -> Options<NS> {
+    let mut atol = [0.0; NS];
+    for (a, n) in atol.iter_mut().zip(names) {
+        *a = TOL * atol_scale(n);
+    }
+    Options::fixed(METHOD, H).with_tol_per_component([TOL; NS], atol)
+}
+
+/// What one control period took.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// Steps the period was integrated with: 1, or 1 + the adaptive
+    /// fallback's steps (accepted and rejected).
+    pub substeps: u32,
+    /// The error estimate of the 1 ms step (> 1 if the period fell back).
+    pub error: f64,
+}
+
+/// One control period of length `h` from (t, x): one Rosenbrock step with
+/// the integrator's fixed-step options (see [`fixed_options`]), or, if that
+/// step fails or its embedded error estimate exceeds 1, the period again
+/// from the same state with the adaptive integrator (same method and
+/// tolerances, first step h/8, at most h, at most [`MAX_SUBSTEPS`] steps).
+/// On an error `x` is unchanged.
+///
+/// Why the fallback: the regularised model (see [`H`]) makes the 1 ms step
+/// pass everywhere except at the few violent lock-ups, where a clutch
+/// grabs within a fraction of a millisecond (the on-coming FC2 of the 4→5
+/// shift: its slip falls by 6 rad/s per ms) and no single linearisation
+/// spans the transition. The error estimate flags exactly those periods
+/// (its median is ~1e-8 of the tolerance elsewhere): about 5 of 3000
+/// periods in the take-off and in the shift, a few dozen of 100 000 in the
+/// full-throttle run (`tests/fixed_step.rs`).
+pub fn fixed_step<S: System<NS>, const NS: usize>(
+    integ: &mut Integrator<NS>,
+    sys: &mut S,
+    t: f64,
+    x: &mut [f64; NS],
+    h: f64,
+) -> Result<StepInfo, Error> {
+    let start = *x;
+    let error = match integ.step_fixed(sys, t, x, h) {
+        Ok(e) if e <= 1.0 => {
+            return Ok(StepInfo {
+                substeps: 1,
+                error: e,
+            });
+        }
+        Ok(e) => e,
+        Err(_) => f64::INFINITY,
+    };
+    *x = start;
+    let fixed = *integ.options();
+    let mut adaptive = fixed;
+    adaptive.fixed_step = None;
+    adaptive.h0 = Some(h / 8.0);
+    adaptive.hmax = Some(h);
+    adaptive.max_steps = MAX_SUBSTEPS as usize;
+    integ.set_options(adaptive)?;
+    let run = integ.integrate(sys, t, x, t + h, &mut ());
+    integ.set_options(fixed)?;
+    match run {
+        Ok(stats) => Ok(StepInfo {
+            substeps: 1 + stats.steps as u32,
+            error,
+        }),
+        Err(e) => {
+            *x = start;
+            Err(e)
+        }
+    }
+}
 
 /// Engine speed at the start of the take-off: 1000 rpm in rad/s.
 pub const OMEGA_IN_0: f64 = 104.72;
@@ -149,7 +252,7 @@ impl Drive {
     /// The model with the declaration's parameters at state `x0`, t = 0,
     /// with all commands zero.
     pub fn new(x0: [f64; N]) -> Result<Self, Error> {
-        let opts = Options::fixed(Method::Rodas4, H).with_tol(TOL, TOL);
+        let opts = fixed_options(&nine_speed::STATE_NAMES);
         Ok(Drive {
             model: NineSpeed::new(Commands::default()),
             integ: Integrator::new(opts)?,
@@ -164,24 +267,30 @@ impl Drive {
         self.model.inputs = commands;
     }
 
-    /// One Rodas4 step of [`H`]: returns the step's error estimate (≤ 1:
-    /// the adaptive integrator would have accepted it at [`TOL`]). On an
-    /// error the state is unchanged.
-    pub fn step(&mut self) -> Result<f64, Error> {
-        let err = self.integ.step_fixed(&self.model, self.t, &mut self.x, H)?;
+    /// One control period: [`fixed_step`] over [`H`] with the current
+    /// commands (one step, or substeps at a violent lock-up). On an error
+    /// the state and time are unchanged.
+    pub fn step(&mut self) -> Result<StepInfo, Error> {
+        let info = fixed_step(&mut self.integ, &mut self.model, self.t, &mut self.x, H)?;
         self.steps += 1;
         self.t = self.steps as f64 * H;
-        Ok(err)
+        Ok(info)
     }
 
-    /// One control period: [`SUBSTEPS`] steps with the current commands;
-    /// returns the largest error estimate among them.
-    pub fn period(&mut self) -> Result<f64, Error> {
-        let mut max_err: f64 = 0.0;
-        for _ in 0..SUBSTEPS {
-            max_err = max_err.max(self.step()?);
-        }
-        Ok(max_err)
+    /// Replaces the state (the time is kept).
+    pub fn set_state(&mut self, x: [f64; N]) {
+        self.x = x;
+    }
+
+    /// The parameters (the declaration's values and the regularisation
+    /// widths), to change them before or between steps.
+    pub fn params_mut(&mut self) -> &mut nine_speed::Params {
+        &mut self.model.params
+    }
+
+    /// Every named output at the current time and state.
+    pub fn outputs(&self) -> nine_speed::Outputs {
+        self.model.outputs(self.t, &self.x)
     }
 
     /// The state.
@@ -221,7 +330,7 @@ pub fn launch(duration: f64) -> Result<LaunchResult, Error> {
     let mut max_err: f64 = 0.0;
     for _ in 0..periods {
         drive.set_commands(take_off_commands(drive.time()));
-        max_err = max_err.max(drive.period()?);
+        max_err = max_err.max(drive.step()?.error);
     }
     Ok(LaunchResult {
         x: drive.x,
@@ -245,6 +354,9 @@ fn panic(_info: &core::panic::PanicInfo) -> ! {
         core::hint::spin_loop();
     }
 }
+
+#[allow(unsafe_code)]
+pub mod ffi;
 
 #[cfg(test)]
 mod tests;
