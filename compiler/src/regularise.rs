@@ -238,6 +238,7 @@ pub fn compile_regularised(
             r.slip, r.clamp, r.speed
         ));
         Compiled {
+            source: base.source.clone(),
             docs,
             topology: base.topology.clone(),
             equations,
@@ -271,6 +272,7 @@ pub fn generate_file(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use orrery_runtime::Model;
 
     const SOURCE: &str = include_str!("../../models/nine_speed.gear");
 
@@ -331,7 +333,7 @@ mod tests {
     fn the_jacobian_is_exact_at_the_kinks() {
         let (model, _) =
             compile_regularised(SOURCE, &Regularisation::default(), false).expect("compiles");
-        let it = model.interpreter();
+        let it = crate::interpret::InterpretedModel::new(&model);
         let n = model.equations.states.len();
         let m = model.equations.inputs.len();
         let mut x = vec![0.0; n];
@@ -349,7 +351,13 @@ mod tests {
         x[state("v_vehicle")] = 0.5;
         let u = vec![0.5; m];
         let du = vec![0.0; m];
-        let jac = it.jacobian(0.0, &x, &u, &du);
+        let mut jac = vec![0.0; n * n];
+        Model::jacobian(&it, 0.0, &x, &u, &du, &mut jac);
+        let eval = |x: &[f64]| {
+            let mut f = vec![0.0; n];
+            Model::rhs(&it, 0.0, x, &u, &du, &mut f);
+            f
+        };
         for j in 0..n {
             // A difference step on the state's own scale.
             let typical = match model.equations.states[j].name.split('_').next() {
@@ -362,14 +370,14 @@ mod tests {
             let (mut xp, mut xm) = (x.clone(), x.clone());
             xp[j] += d;
             xm[j] -= d;
-            let (fp, fm) = (it.rhs(0.0, &xp, &u, &du), it.rhs(0.0, &xm, &u, &du));
+            let (fp, fm) = (eval(&xp), eval(&xm));
             for i in 0..n {
                 let fd = (fp[i] - fm[i]) / (2.0 * d);
-                let tol = 1e-5 * jac[i][j].abs().max(fd.abs()) + 1e-6;
+                let a = jac[i * n + j];
+                let tol = 1e-5 * a.abs().max(fd.abs()) + 1e-6;
                 assert!(
-                    jac[i][j].is_finite() && (jac[i][j] - fd).abs() <= tol.max(1e-4 * fd.abs()),
-                    "∂f{i}/∂x{j}: analytic {}, central difference {fd}",
-                    jac[i][j]
+                    a.is_finite() && (a - fd).abs() <= tol.max(1e-4 * fd.abs()),
+                    "∂f{i}/∂x{j}: analytic {a}, central difference {fd}"
                 );
             }
         }

@@ -7,13 +7,15 @@
 
 #![allow(dead_code)]
 
-use orrery::compiler::topology::Topology;
+use orrery::models::nine_speed_audit::{self as reference, NineSpeedAudit};
 use orrery::sim::inputs::ProfileInputs;
+use orrery::sim::plan::GearTable;
 use orrery::sim::profile::Profile;
-use orrery::sim::run::{LOCK_SLIP, gear_elements, topology_and_kinds};
-use orrery::sim::{Scenario, simulate};
+use orrery::sim::run::LOCK_SLIP;
+use orrery::sim::{Scenario, model_topology, simulate};
 use orrery_firmware::{Commands, H, M, fixed_options, fixed_step, nine_speed_audit as fw};
-use orrery_runtime::{InputSignals, Integrator, Method, Options};
+use orrery_runtime::model::{AuditChannel, Description, ElementId, ElementSet, StateKind};
+use orrery_runtime::{InputSignals, Integrator, Method, Model, Options};
 
 /// States of the audit variant (the base model's and eight energies).
 pub const NA: usize = fw::N;
@@ -21,6 +23,18 @@ pub const NA: usize = fw::N;
 /// Pressure above which a booster clamps (the return spring's kiss point,
 /// 1 bar in `models/nine_speed.gear`).
 const KISS: f64 = 1e5;
+
+/// The paper's exact audit model, which the simulator runs (its inputs come
+/// from the scenario there, so the type parameter is unused); its
+/// [`Description`] is where the harness reads the layout from.
+fn reference_model() -> NineSpeedAudit<[f64; reference::M]> {
+    NineSpeedAudit::new([0.0; reference::M])
+}
+
+/// The firmware's regularised audit model with zero commands.
+fn firmware_model() -> fw::NineSpeedAudit<Commands> {
+    fw::NineSpeedAudit::new(Commands::default())
+}
 
 /// What a run records.
 #[derive(Clone, Debug, Default)]
@@ -50,30 +64,64 @@ pub enum Stepper {
     Reference,
 }
 
+/// The shift element called `name` (a scenario key of a built-in scenario).
+fn element(d: &Description<'_, &'static str>, name: &str) -> ElementId {
+    d.shift_element(name)
+        .unwrap_or_else(|| panic!("the model has no shift element `{name}`"))
+}
+
+/// The engaged elements of gear `name`.
+fn gear_elements(d: &Description<'_, &'static str>, name: &str) -> ElementSet {
+    d.gear(name)
+        .unwrap_or_else(|| panic!("the model has no gear `{name}`"))
+        .elements
+}
+
+/// The elements engaged at the start: `initial.engaged`, else those of
+/// `initial.gear` (as `orrery::sim` resolves them).
+fn initially_engaged(sc: &Scenario, d: &Description<'_, &'static str>) -> ElementSet {
+    match (&sc.initial.engaged, &sc.initial.gear) {
+        (Some(names), _) => names
+            .iter()
+            .fold(ElementSet::EMPTY, |set, n| set.with(element(d, n))),
+        (None, Some(g)) => gear_elements(d, g),
+        (None, None) => ElementSet::EMPTY,
+    }
+}
+
 /// The scenario's input profiles (as `orrery::sim` builds them).
-fn profiles(sc: &Scenario, topo: &Topology) -> ProfileInputs<M> {
+fn profiles(sc: &Scenario, d: &Description<'_, &'static str>) -> ProfileInputs<M> {
     let mut p: [Profile; M] = std::array::from_fn(|_| Profile::constant(0.0));
     let bar = |pts: &[[f64; 2]]| pts.iter().map(|q| (q[0], q[1] * 1e5)).collect::<Vec<_>>();
-    p[0] = Profile::new(sc.throttle.iter().map(|q| (q[0], q[1])).collect()).expect("throttle");
-    for name in &sc.initial.engaged {
-        let e = topo.shift_element(name).expect("element");
-        p[1 + e] = Profile::constant(sc.initial.engaged_pressure_bar * 1e5);
+    let throttle = d.engine.expect("the model has an engine").throttle;
+    p[throttle.index()] =
+        Profile::new(sc.throttle.iter().map(|q| (q[0], q[1])).collect()).expect("throttle");
+    for e in initially_engaged(sc, d).iter() {
+        p[d.shift_elements[e.index()].command.index()] =
+            Profile::constant(sc.initial.engaged_pressure_bar * 1e5);
     }
     for (name, pts) in &sc.pressure {
-        let e = topo.shift_element(name).expect("element");
-        p[1 + e] = Profile::new(bar(pts)).expect("pressure profile");
+        let e = element(d, name);
+        p[d.shift_elements[e.index()].command.index()] =
+            Profile::new(bar(pts)).expect("pressure profile");
     }
+    assert!(
+        sc.inputs.is_empty(),
+        "{}: the harness has no `inputs`",
+        sc.name
+    );
     ProfileInputs { profiles: p }
 }
 
 /// The commands of the tick starting at t (zero-order hold).
-fn held(inputs: &ProfileInputs<M>, t: f64) -> Commands {
+fn held(d: &Description<'_, &'static str>, inputs: &ProfileInputs<M>, t: f64) -> Commands {
     let mut u = [0.0; M];
     let mut du = [0.0; M];
     inputs.eval(t, &mut u, &mut du);
+    let throttle = d.engine.expect("the model has an engine").throttle;
     Commands {
-        throttle: u[0],
-        p_cmd: [u[1], u[2], u[3], u[4], u[5], u[6]],
+        throttle: u[throttle.index()],
+        p_cmd: std::array::from_fn(|e| u[d.shift_elements[e].command.index()]),
     }
 }
 
@@ -83,64 +131,120 @@ fn held(inputs: &ProfileInputs<M>, t: f64) -> Commands {
 pub fn initial_state(sc: &Scenario) -> [f64; NA] {
     let mut short = sc.clone();
     short.duration = sc.sample_interval;
-    let r = simulate(&short, &mut |_| {}).expect("the simulator sets up the scenario");
+    let model = reference_model();
+    let r = simulate(&model, &short, &mut |_| {}).expect("the simulator sets up the scenario");
+    let d = model.description();
     let mut x = [0.0; NA];
-    for (i, name) in fw::STATE_NAMES.iter().enumerate() {
-        x[i] = r.column(name).unwrap_or_else(|| panic!("no column {name}"))[0];
+    for (i, v) in d.states.iter().enumerate() {
+        x[i] = r
+            .column(v.name)
+            .unwrap_or_else(|| panic!("no column {}", v.name))[0];
     }
     x
 }
 
 /// Absolute-tolerance scale per state, as the simulator uses.
-fn atol_scale(name: &str) -> f64 {
-    match name.split('_').next().unwrap_or("") {
-        "theta" => 1e-3,
-        "z" => 1e-5,
-        "p" => 1e5,
-        "phi" => 1e-1,
-        _ => 1.0,
+fn atol_scale(kind: StateKind) -> f64 {
+    match kind {
+        StateKind::GearSetTwist => 1e-3,
+        StateKind::FrictionState => 1e-5,
+        StateKind::Pressure => 1e5,
+        StateKind::ShaftTwist => 1e-1,
+        StateKind::MemberSpeed
+        | StateKind::WheelSpeed
+        | StateKind::VehicleSpeed
+        | StateKind::Energy => 1.0,
     }
+}
+
+/// The controller of `sc` with the simulator's defaults filled in: the
+/// gear order (the table's forward gears), the index of the top gear in it
+/// (the last) and the upshift speeds in rpm (none: never upshift). The
+/// harness has only the upshift rules; a scenario asking for more fails
+/// here rather than running a different controller than `orrery::sim`.
+fn upshift_plan(sc: &Scenario, model: &impl Model) -> Option<(Vec<String>, usize, Vec<f64>)> {
+    let c = sc.controller.as_ref()?;
+    assert!(
+        !c.run_up
+            && c.upshift_output_rpm.is_none()
+            && c.downshift_rpm.is_none()
+            && c.downshift_output_rpm.is_none()
+            && c.commands.is_empty(),
+        "{}: the harness's controller only upshifts at `upshift_rpm`",
+        sc.name
+    );
+    let order = c.order.clone().unwrap_or_else(|| {
+        let table = GearTable::new(&model_topology(model).expect("the model's topology"));
+        table
+            .forward()
+            .iter()
+            .map(|&g| table.names[g].clone())
+            .collect()
+    });
+    let top = c
+        .top_gear
+        .as_ref()
+        .map_or(order.len().saturating_sub(1), |t| {
+            order
+                .iter()
+                .position(|o| o == t)
+                .unwrap_or_else(|| panic!("{}: top gear `{t}` is not in the order", sc.name))
+        });
+    let pairs = order.len().saturating_sub(1);
+    let rpm = (0..pairs)
+        .map(|i| c.upshift_rpm.as_ref().map_or(f64::INFINITY, |u| u.at(i)))
+        .collect();
+    Some((order, top, rpm))
 }
 
 /// Runs `sc` (its duration, profiles and controller) on a 1 ms tick.
 pub fn run(sc: &Scenario, stepper: Stepper, schedule: Option<&[(f64, String)]>) -> Trace {
-    let (topo, _) = topology_and_kinds();
-    assert_eq!(
-        orrery::models::nine_speed_audit::STATE_NAMES,
-        fw::STATE_NAMES,
-        "the firmware's model has the paper model's state layout"
-    );
-    let mut inputs = profiles(sc, &topo);
-    let mut x = initial_state(sc);
-    let ne = topo.shift_elements.len();
-    let mut locked = vec![false; ne];
-    for name in &sc.initial.engaged {
-        locked[topo.shift_element(name).expect("element")] = true;
-    }
-    let slip = |x: &[f64; NA], e: usize| {
-        let se = &topo.shift_elements[e];
-        se.from.map_or(0.0, |f| x[f]) - x[se.to]
-    };
-    let pressure = |e: usize| {
-        let name = format!("p_{}", topo.shift_elements[e].name);
-        fw::STATE_NAMES
+    let layout = reference_model();
+    let d = layout.description();
+    let fw_layout = firmware_model();
+    let fw_d = fw_layout.description();
+    assert!(
+        d.states
             .iter()
-            .position(|n| *n == name)
-            .expect("pressure state")
+            .map(|v| v.name)
+            .eq(fw_d.states.iter().map(|v| v.name))
+            && d.inputs
+                .iter()
+                .map(|v| v.name)
+                .eq(fw_d.inputs.iter().map(|v| v.name)),
+        "the firmware's model has the paper model's state and input layout"
+    );
+    let mut inputs = profiles(sc, &d);
+    let mut x = initial_state(sc);
+    let ne = d.shift_elements.len();
+    let mut locked = vec![false; ne];
+    for e in initially_engaged(sc, &d).iter() {
+        locked[e.index()] = true;
+    }
+    let speed = |m: orrery_runtime::model::MemberId| d.members[m.index()].speed.index();
+    let slip = |x: &[f64; NA], e: usize| {
+        let se = &d.shift_elements[e];
+        se.from.map_or(0.0, |f| x[speed(f)]) - x[speed(se.to)]
     };
-    let pressures: Vec<usize> = (0..ne).map(pressure).collect();
+    let pressures: Vec<usize> = d
+        .shift_elements
+        .iter()
+        .map(|se| se.pressure.index())
+        .collect();
+    let input_speed = speed(d.input_member);
 
-    let mut fixed_model = fw::NineSpeedAudit::new(Commands::default());
+    let mut fixed_model = firmware_model();
     let mut fixed = Integrator::<NA>::new(fixed_options(&fw::STATE_NAMES)).expect("options");
-    let atol: [f64; NA] = std::array::from_fn(|i| 1e-8 * atol_scale(fw::STATE_NAMES[i]));
+    let atol: [f64; NA] = std::array::from_fn(|i| 1e-8 * atol_scale(d.states[i].kind));
     let ref_opts = Options::new(Method::Rodas4)
         .with_tol_per_component([1e-8; NA], atol)
         .with_max_steps(10_000_000);
     let mut reference = Integrator::<NA>::new(ref_opts.with_h0(1e-6)).expect("options");
-    let mut ref_model = orrery::models::nine_speed_audit::NineSpeedAudit::new(inputs.clone());
+    let mut ref_model = NineSpeedAudit::new(inputs.clone());
 
     let mut trace = Trace::default();
     let ticks = (sc.duration / H).round() as usize;
+    let plan = upshift_plan(sc, &layout);
     let control_every = sc
         .controller
         .as_ref()
@@ -156,7 +260,7 @@ pub fn run(sc: &Scenario, stepper: Stepper, schedule: Option<&[(f64, String)]>) 
                 // The commands of the period at its midpoint (a controller
                 // would send the ramp's value for the coming period; holding
                 // the value at its start lags the ramps by half a period).
-                fixed_model.inputs = held(&inputs, t + 0.5 * H);
+                fixed_model.inputs = held(&d, &inputs, t + 0.5 * H);
                 let info = fixed_step(&mut fixed, &mut fixed_model, t, &mut x, H)
                     .unwrap_or_else(|e| panic!("{}: fixed step at t = {t}: {e}", sc.name));
                 trace.steps += info.substeps as usize;
@@ -197,7 +301,9 @@ pub fn run(sc: &Scenario, stepper: Stepper, schedule: Option<&[(f64, String)]>) 
         }
         // The upshift controller of `orrery::sim` (same rules), every
         // control period.
-        let (Some(c), Some(every)) = (&sc.controller, control_every) else {
+        let (Some(c), Some(every), Some((order, top, upshift_rpm))) =
+            (&sc.controller, control_every, &plan)
+        else {
             continue;
         };
         if (k + 1) % every != 0 {
@@ -213,43 +319,38 @@ pub fn run(sc: &Scenario, stepper: Stepper, schedule: Option<&[(f64, String)]>) 
             continue;
         }
         let Some(g) = gear.clone() else { continue };
-        let rpm = x[0] * 30.0 / std::f64::consts::PI;
-        let (Some(pos), Some(top)) = (
-            c.order.iter().position(|o| *o == g),
-            c.order.iter().position(|o| *o == c.top_gear),
-        ) else {
+        let rpm = x[input_speed] * 30.0 / std::f64::consts::PI;
+        let Some(pos) = order.iter().position(|o| *o == g) else {
             continue;
         };
-        let now_els = gear_elements(&topo, &g).expect("gear");
+        let now_els = gear_elements(&d, &g);
         let due = match schedule {
             // Replaying another run's upshift instants.
             Some(s) => s.iter().any(|(ts, _)| (ts - t1).abs() < 0.5 * H),
             None => {
-                pos < top
-                    && rpm >= c.upshift_rpm.at(pos)
+                pos < *top
+                    && rpm >= upshift_rpm[pos]
                     && t1 >= last_shift_end + c.settle
-                    && now_els.iter().all(|&e| locked[e])
+                    && now_els.iter().all(|e| locked[e.index()])
             }
         };
         if !due {
             continue;
         }
-        let next = c.order[pos + 1].clone();
-        let next_els = gear_elements(&topo, &next).expect("gear");
+        let next = order[pos + 1].clone();
+        let next_els = gear_elements(&d, &next);
         let shifted = |pts: &[[f64; 2]]| -> Vec<(f64, f64)> {
             pts.iter().map(|p| (t1 + p[0], p[1] * 1e5)).collect()
         };
         let mut on_coming = 0;
-        for &e in &now_els {
-            if !next_els.contains(&e) {
-                inputs.profiles[1 + e].rebase(t1, &shifted(&c.off_going));
-            }
+        for e in now_els.minus(next_els).iter() {
+            inputs.profiles[d.shift_elements[e.index()].command.index()]
+                .rebase(t1, &shifted(&c.off_going));
         }
-        for &e in &next_els {
-            if !now_els.contains(&e) {
-                inputs.profiles[1 + e].rebase(t1, &shifted(&c.on_coming));
-                on_coming = e;
-            }
+        for e in next_els.minus(now_els).iter() {
+            inputs.profiles[d.shift_elements[e.index()].command.index()]
+                .rebase(t1, &shifted(&c.on_coming));
+            on_coming = e.index();
         }
         trace.shifts.push((t1, next.clone()));
         shift = Some((next, on_coming, t1));
@@ -257,61 +358,82 @@ pub fn run(sc: &Scenario, stepper: Stepper, schedule: Option<&[(f64, String)]>) 
     trace
 }
 
-/// Kinetic energy of every inertia and elastic energy of every spring.
+/// Kinetic energy of every inertia (members, wheels, the vehicle body) and
+/// elastic energy of every spring (gear-set compliances, shafts), from the
+/// firmware model's description and parameters (the regularisation leaves
+/// inertias and stiffnesses as they are).
 pub fn stored_energy(x: &[f64; NA]) -> f64 {
-    use fw::state as s;
-    let p = fw::Params::default();
-    let kinetic = 0.5
-        * (p.J_in * x[s::omega_in].powi(2)
-            + p.J_b2 * x[s::omega_b2].powi(2)
-            + p.J_b1c2 * x[s::omega_b1c2].powi(2)
-            + p.J_a1 * x[s::omega_a1].powi(2)
-            + p.J_c1a3 * x[s::omega_c1a3].powi(2)
-            + p.J_b3c4 * x[s::omega_b3c4].powi(2)
-            + p.J_a4 * x[s::omega_a4].powi(2)
-            + p.J_c3b4 * x[s::omega_c3b4].powi(2)
-            + p.J_front * x[s::omega_front].powi(2)
-            + p.J_rear * x[s::omega_rear].powi(2)
-            + p.m_vehicle * x[s::v_vehicle].powi(2));
-    let elastic = 0.5
-        * (p.c_EG1 * x[s::theta_EG1].powi(2)
-            + p.c_EG2 * x[s::theta_EG2].powi(2)
-            + p.c_EG3 * x[s::theta_EG3].powi(2)
-            + p.c_EG4 * x[s::theta_EG4].powi(2)
-            + p.c_shaft_1 * x[s::phi_shaft_1].powi(2)
-            + p.c_shaft_2 * x[s::phi_shaft_2].powi(2));
-    kinetic + elastic
+    let model = firmware_model();
+    let d = model.description();
+    let half = |param, state: orrery_runtime::model::StateId| {
+        0.5 * model.param(param) * x[state.index()].powi(2)
+    };
+    let mut e: f64 = d
+        .members
+        .iter()
+        .map(|m| half(m.inertia, m.speed))
+        .sum::<f64>()
+        + d.gear_sets
+            .iter()
+            .map(|g| half(g.stiffness, g.twist))
+            .sum::<f64>();
+    if let Some(v) = d.vehicle {
+        e += v
+            .wheels
+            .iter()
+            .map(|w| half(w.inertia, w.speed))
+            .sum::<f64>()
+            + v.shafts
+                .iter()
+                .map(|s| half(s.stiffness, s.twist))
+                .sum::<f64>()
+            + half(v.mass, v.velocity);
+    }
+    e
 }
 
 /// (engine work, residual of the energy balance) at the end of a run:
 /// W_engine − ΔE_stored − Σ dissipated.
 pub fn energy_balance(tr: &Trace, x0: &[f64; NA]) -> (f64, f64) {
-    use fw::state as s;
+    let model = firmware_model();
+    let d = model.description();
     let x = tr.x.last().expect("a tick");
-    let engine = x[s::W_engine];
-    let dissipated = x[s::W_clutches]
-        + x[s::W_gear_dampers]
-        + x[s::W_shaft_dampers]
-        + x[s::W_tire_slip]
-        + x[s::W_rolling]
-        + x[s::W_drag]
-        + x[s::W_loads];
+    let w = |c: AuditChannel| {
+        x[d.audit_state(c)
+            .unwrap_or_else(|| panic!("no audit state for {c:?}"))
+            .index()]
+    };
+    let engine = w(AuditChannel::Engine);
+    let dissipated = [
+        AuditChannel::Clutches,
+        AuditChannel::GearDampers,
+        AuditChannel::ShaftDampers,
+        AuditChannel::TireSlip,
+        AuditChannel::Rolling,
+        AuditChannel::Drag,
+        AuditChannel::Loads,
+    ]
+    .into_iter()
+    .map(w)
+    .sum::<f64>();
     (
         engine,
         engine - (stored_energy(x) - stored_energy(x0)) - dissipated,
     )
 }
 
-/// The worst deviation of each member speed (the model's first eight
-/// states) over the run, as a fraction of the reference's range.
+/// The worst deviation of each member speed over the run, as a fraction of
+/// the reference's range.
 pub fn worst_speed_deviation(
     fixed: &Trace,
     reference: &Trace,
     aligned: bool,
 ) -> (f64, &'static str) {
     assert_eq!(fixed.x.len(), reference.x.len());
+    let d = fw::DESCRIPTION;
     let mut worst = (0.0, "");
-    for i in 0..8 {
+    for member in d.members {
+        let i = member.speed.index();
         let (lo, hi) = reference
             .x
             .iter()
@@ -332,7 +454,7 @@ pub fn worst_speed_deviation(
             .fold(0.0, f64::max)
             / range;
         if dev > worst.0 {
-            worst = (dev, fw::STATE_NAMES[i]);
+            worst = (dev, d.states[i].name);
         }
     }
     worst
@@ -342,17 +464,14 @@ pub fn worst_speed_deviation(
 /// the largest |Δt|; panics if the runs lock different elements or a
 /// different number of times.
 pub fn worst_lock_offset(fixed: &Trace, reference: &Trace) -> f64 {
-    let (topo, _) = topology_and_kinds();
-    let names: Vec<&str> = topo
-        .shift_elements
-        .iter()
-        .map(|s| s.name.as_str())
-        .collect();
+    let model = reference_model();
+    let d = model.description();
     let per = |tr: &Trace, e: usize| -> Vec<f64> {
         tr.locks.iter().filter(|l| l.1 == e).map(|l| l.0).collect()
     };
     let mut worst: f64 = 0.0;
-    for (e, name) in names.iter().enumerate() {
+    for (e, se) in d.shift_elements.iter().enumerate() {
+        let name = se.name;
         let (a, b) = (per(fixed, e), per(reference, e));
         assert_eq!(
             a.len(),
