@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # FMU tests through the real importer: FMPy from the Python package registry
 # in a virtual environment (.venv in the repository, reused if present),
-# the generic FMU library in release mode, the orrery CLI, then pytest on
+# the generic FMU library (test profile), the orrery CLI, then pytest on
 # fmu/tests (which exports the FMUs and computes orrery's reference run).
 # Fails loudly on any error, including "no tests collected".
 set -euo pipefail
@@ -18,14 +18,17 @@ fi
     "fmpy==$FMPY_VERSION" pytest
 "$VENV/bin/python" -c "import fmpy, pytest; print('fmpy', fmpy.__version__, '/ pytest', pytest.__version__)"
 
-echo "== cargo build --release -p orrery-fmu (the FMU binary)"
-cargo build --release -p orrery-fmu
-echo "== cargo build --bin orrery (the exporter and the reference simulator)"
-cargo build --bin orrery
+# The test profile (optimised, see Cargo.toml): `cargo test --workspace`
+# has built every dependency and the CLI with it already, so only the
+# library's cdylib is left to link.
+echo "== cargo build --profile test -p orrery-fmu (the FMU binary)"
+cargo build --profile test -p orrery-fmu
+echo "== cargo build --profile test --bin orrery (the exporter and the reference simulator)"
+cargo build --profile test --bin orrery
 
 target_dir=$(cargo metadata --format-version 1 --no-deps \
     | "$VENV/bin/python" -c "import json, sys; print(json.load(sys.stdin)['target_directory'])")
-export ORRERY_FMU_LIBRARY="$target_dir/release/liborrery_fmu.so"
+export ORRERY_FMU_LIBRARY="$target_dir/debug/liborrery_fmu.so"
 export ORRERY_BIN="$target_dir/debug/orrery"
 for f in "$ORRERY_FMU_LIBRARY" "$ORRERY_BIN"; do
     if [ ! -f "$f" ]; then

@@ -3,9 +3,9 @@
 //! own target directory so as not to wait for the lock of the one running
 //! this test) for the host and for the microcontroller target
 //! `thumbv7em-none-eabihf` (Cortex-M4F/M7), and reads the archives' symbol
-//! tables with `nm`. The thumb target must be installed (`.ci/firmware.sh`
-//! does it, `.ci/run` calls that before the tests): without it the test
-//! fails, it does not skip. The C header `firmware/include/orrery_fw.h` is
+//! tables with `nm`. The thumb target is installed with rustup if it is
+//! missing (as `.ci/firmware.sh` does before the tests); if that fails, the
+//! test fails: it never skips. The C header `firmware/include/orrery_fw.h` is
 //! checked against the archive's exported symbols and the Rust constants.
 //!
 //! With `--nocapture` it also prints the code size of the model and
@@ -46,6 +46,36 @@ struct Artifacts {
 
 /// The microcontroller target CI builds the firmware for.
 const THUMB: &str = "thumbv7em-none-eabihf";
+
+/// Installs `target` with rustup if it is missing, so the README's test
+/// command works on a fresh machine (`.ci/firmware.sh` does the same before
+/// the tests). Fails loudly if it cannot: this test never skips.
+fn ensure_target_installed(target: &str) {
+    let installed = Command::new("rustup")
+        .args(["target", "list", "--installed"])
+        .output()
+        .expect("rustup runs (the firmware's microcontroller build needs it)");
+    assert!(
+        installed.status.success(),
+        "`rustup target list --installed` failed:\n{}",
+        String::from_utf8_lossy(&installed.stderr)
+    );
+    if String::from_utf8_lossy(&installed.stdout)
+        .lines()
+        .any(|l| l.trim() == target)
+    {
+        return;
+    }
+    let add = Command::new("rustup")
+        .args(["target", "add", target])
+        .output()
+        .expect("rustup runs");
+    assert!(
+        add.status.success(),
+        "cannot install the Rust target {target} (`rustup target add {target}`):\n{}",
+        String::from_utf8_lossy(&add.stderr)
+    );
+}
 
 /// Builds the static library (and the rlib), for the host or for `target`,
 /// and returns the paths cargo reports for them.
@@ -191,6 +221,7 @@ fn the_firmware_static_library_has_no_allocator() {
 /// "abort"), links no allocator and exports the C interface.
 #[test]
 fn the_thumbv7em_static_library_builds_and_has_no_allocator() {
+    ensure_target_installed(THUMB);
     let art = build(Some(THUMB));
     let n = assert_no_allocator(&art.staticlib);
     assert!(
