@@ -21,8 +21,8 @@ use std::collections::HashSet;
 fn assert_same_description<A: AsRef<str>, B: AsRef<str>>(a: &Description<A>, b: &Description<B>) {
     let t = |s: &A| s.as_ref().to_string();
     let u = |s: &B| s.as_ref().to_string();
-    assert_eq!(t(&a.name), u(&b.name), "name");
-    assert_eq!(t(&a.source), u(&b.source), "source");
+    assert_eq!(a.name, b.name, "name");
+    assert_eq!(a.source, b.source, "source");
     let states = |d: &Description<A>| -> Vec<_> {
         d.states
             .iter()
@@ -41,7 +41,7 @@ fn assert_same_description<A: AsRef<str>, B: AsRef<str>>(a: &Description<A>, b: 
         .iter()
         .map(|v| (u(&v.name), v.unit, v.kind, u(&v.doc)))
         .collect();
-    assert_eq!(states(a), states_b, "states of {}", t(&a.name));
+    assert_eq!(states(a), states_b, "states of {}", a.name);
     let inputs_a: Vec<_> = a
         .inputs
         .iter()
@@ -145,7 +145,7 @@ fn assert_same_description<A: AsRef<str>, B: AsRef<str>>(a: &Description<A>, b: 
                     x.power
                 ),
                 (x.piston, x.spring, x.radius, x.faces, x.sigma0),
-                curve(x.friction_curve),
+                curve(a.knots(x.friction_curve)),
             ),
             (
                 u(&y.name),
@@ -161,7 +161,7 @@ fn assert_same_description<A: AsRef<str>, B: AsRef<str>>(a: &Description<A>, b: 
                     y.power
                 ),
                 (y.piston, y.spring, y.radius, y.faces, y.sigma0),
-                curve(y.friction_curve),
+                curve(b.knots(y.friction_curve)),
             ),
             "shift element {}",
             t(&x.name)
@@ -422,7 +422,7 @@ fn description_handles_point_at_their_quantities() {
         for (o, k) in kinds {
             assert_eq!(d.outputs[o.index()].kind, k, "{}", output(o));
         }
-        assert!(e.friction_curve.len() >= 2);
+        assert!(d.knots(e.friction_curve).len() >= 2);
     }
     // The LuGre state rate is in rad/s but no speed.
     let dz = d.output("dz_FC1").expect("dz_FC1 is an output");

@@ -603,6 +603,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
     };
     let name = s(&d.name);
     let source = s(&d.source);
+    let knots = curve(&d.knots);
     let states = d.states.iter().map(|v| {
         let (n, unit, doc) = (s(&v.name), s(v.unit), s(&v.doc));
         let kind = format_ident!(
@@ -713,7 +714,8 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
             param_id(e.faces),
             param_id(e.sigma0),
         );
-        let fc = curve(e.friction_curve);
+        let (start, len) = (u(e.friction_curve.start), u(e.friction_curve.len));
+        let fc = quote!(model::Knots { start: #start, len: #len });
         quote!(model::ShiftElement {
             name: #n, from: #from, to: #to, command: #command, pressure: #pressure,
             bristle: #bristle, slip: #slip, clamp_force: #clamp, friction_coefficient: #mu,
@@ -800,6 +802,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
             members: &[#(#members),*],
             gear_sets: &[#(#gear_sets),*],
             shift_elements: &[#(#shift_elements),*],
+            knots: #knots,
             gears: &[#(#gears),*],
             input_member: #input_member,
             output_members: &[#(#output_members),*],

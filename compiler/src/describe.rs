@@ -10,10 +10,9 @@ use crate::Compiled;
 use crate::ast;
 use orrery_runtime::model::{
     Audit, Description, ElementId, ElementSet, Engine, Gear, GearSet, GearSetKind, InputId,
-    InputKind, Member, MemberId, MemberRole, OutputId, OutputKind, ParamId, Parameter, RigLoad,
-    Shaft, ShiftElement, StateId, StateKind, Variable, Vehicle, Wheel,
+    InputKind, Knots, Member, MemberId, MemberRole, OutputId, OutputKind, ParamId, Parameter,
+    RigLoad, Shaft, ShiftElement, StateId, StateKind, Variable, Vehicle, Wheel,
 };
-use std::sync::Mutex;
 
 /// A [`Description`] that owns its text and lists (what
 /// [`Description<'_, String>`] borrows from).
@@ -35,8 +34,10 @@ pub struct OwnedDescription {
     pub members: Vec<Member<String>>,
     /// Gear sets.
     pub gear_sets: Vec<GearSet<String>>,
-    /// Clutches and brakes (friction curves interned, see [`intern_curve`]).
-    pub shift_elements: Vec<ShiftElement<'static, String>>,
+    /// Clutches and brakes.
+    pub shift_elements: Vec<ShiftElement<String>>,
+    /// The knots of the elements' friction curves.
+    pub knots: Vec<(f64, f64)>,
     /// The shift matrix.
     pub gears: Vec<Gear<String>>,
     /// The input member.
@@ -87,8 +88,8 @@ impl OwnedDescription {
     /// The description, borrowed.
     pub fn borrow(&self) -> Description<'_, String> {
         Description {
-            name: self.name.clone(),
-            source: self.source.clone(),
+            name: &self.name,
+            source: &self.source,
             states: &self.states,
             inputs: &self.inputs,
             outputs: &self.outputs,
@@ -96,6 +97,7 @@ impl OwnedDescription {
             members: &self.members,
             gear_sets: &self.gear_sets,
             shift_elements: &self.shift_elements,
+            knots: &self.knots,
             gears: &self.gears,
             input_member: self.input_member,
             output_members: &self.output_members,
@@ -117,31 +119,6 @@ impl OwnedDescription {
             jacobian_pattern: &self.jacobian_pattern,
         }
     }
-}
-
-/// A friction curve with a `'static` lifetime, as a [`ShiftElement`] in a
-/// slice of the description must hold one (the element borrows its curve
-/// and the slice of elements is borrowed itself, so an owner cannot lend
-/// both from its own fields without unsafe code).
-///
-/// Curves are interned in a process-wide pool, compared bit for bit: the
-/// memory kept is bounded by the distinct curves ever described (a few
-/// hundred bytes per friction material), not by the number of models built.
-pub fn intern_curve(curve: &[(f64, f64)]) -> &'static [(f64, f64)] {
-    static POOL: Mutex<Vec<&'static [(f64, f64)]>> = Mutex::new(Vec::new());
-    let same = |a: &[(f64, f64)]| {
-        a.len() == curve.len()
-            && a.iter()
-                .zip(curve)
-                .all(|(p, q)| p.0.to_bits() == q.0.to_bits() && p.1.to_bits() == q.1.to_bits())
-    };
-    let mut pool = POOL.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(&c) = pool.iter().find(|c| same(c)) {
-        return c;
-    }
-    let c: &'static [(f64, f64)] = Box::leak(curve.to_vec().into_boxed_slice());
-    pool.push(c);
-    c
 }
 
 fn id(i: usize) -> u32 {
@@ -243,6 +220,20 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             powers: gh.powers.map(out),
         })
         .collect();
+    // One run of knots per friction material, shared by its elements.
+    let mut knots = Vec::new();
+    let material: Vec<Knots> = topo
+        .frictions
+        .iter()
+        .map(|f| {
+            let k = Knots {
+                start: id(knots.len()),
+                len: id(f.curve.len()),
+            };
+            knots.extend_from_slice(&f.curve);
+            k
+        })
+        .collect();
     let shift_elements = topo
         .shift_elements
         .iter()
@@ -264,7 +255,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             radius: par(sh.radius),
             faces: par(sh.faces),
             sigma0: par(sh.sigma0),
-            friction_curve: intern_curve(&topo.frictions[s.friction].curve),
+            friction_curve: material[s.friction],
         })
         .collect();
     let gears = topo
@@ -355,6 +346,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
         members,
         gear_sets,
         shift_elements,
+        knots,
         gears,
         input_member: mem(topo.input),
         output_members: topo.outputs.iter().map(|&m| mem(m)).collect(),

@@ -232,10 +232,21 @@ impl ElementSet {
     }
 }
 
+/// A run of knots `(x, y)` in [`Description::knots`]: a table such as a
+/// friction curve. An index range rather than a slice, so that an owner
+/// can keep the elements and the knots in two plain vectors and lend both.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Knots {
+    /// Index of the first knot.
+    pub start: u32,
+    /// Number of knots.
+    pub len: u32,
+}
+
 /// A friction clutch (between two members) or brake (member to housing):
 /// booster, pressure lag and LuGre link.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ShiftElement<'a, S> {
+pub struct ShiftElement<S> {
     /// Name in the declaration.
     pub name: S,
     /// Member on the `from` side; `None` for a brake (the housing).
@@ -268,11 +279,12 @@ pub struct ShiftElement<'a, S> {
     pub faces: ParamId,
     /// LuGre stiffness σ0.
     pub sigma0: ParamId,
-    /// Static friction curve μ_fs over |ω_slip| (rad/s ⇒ 1), as declared.
-    pub friction_curve: &'a [(f64, f64)],
+    /// Static friction curve μ_fs over |ω_slip| (rad/s ⇒ 1), as declared:
+    /// its knots in [`Description::knots`].
+    pub friction_curve: Knots,
 }
 
-impl<S> ShiftElement<'_, S> {
+impl<S> ShiftElement<S> {
     /// Whether the element is a brake (to the housing).
     pub fn is_brake(&self) -> bool {
         self.from.is_none()
@@ -395,10 +407,10 @@ pub struct Audit {
 #[derive(Clone, Copy, Debug)]
 pub struct Description<'a, S> {
     /// The model's name (`NineSpeed`, `NineSpeedAudit`).
-    pub name: S,
+    pub name: &'a str,
     /// The declaration's source text (what analyses such as statics and
     /// power flow start from).
-    pub source: S,
+    pub source: &'a str,
     /// States, in state-vector order.
     pub states: &'a [Variable<S, StateKind>],
     /// Inputs, in input-vector order.
@@ -412,7 +424,9 @@ pub struct Description<'a, S> {
     /// Gear sets.
     pub gear_sets: &'a [GearSet<S>],
     /// Clutches and brakes.
-    pub shift_elements: &'a [ShiftElement<'a, S>],
+    pub shift_elements: &'a [ShiftElement<S>],
+    /// The knots of every table a [`Knots`] refers to (friction curves).
+    pub knots: &'a [(f64, f64)],
     /// The shift matrix.
     pub gears: &'a [Gear<S>],
     /// The input member.
@@ -440,6 +454,12 @@ impl<'a, S: AsRef<str>> Description<'a, S> {
     /// Number of inputs.
     pub fn m(&self) -> usize {
         self.inputs.len()
+    }
+
+    /// The knots of a table (empty if `k` lies outside [`Self::knots`]).
+    pub fn knots(&self, k: Knots) -> &'a [(f64, f64)] {
+        let start = k.start as usize;
+        self.knots.get(start..start + k.len as usize).unwrap_or(&[])
     }
 
     /// The state called `name`.
@@ -532,4 +552,54 @@ pub trait Model {
 
     /// Every named output at (t, x, u).
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn description<'a>(knots: &'a [(f64, f64)]) -> Description<'a, &'static str> {
+        Description {
+            name: "M",
+            source: "",
+            states: &[],
+            inputs: &[],
+            outputs: &[],
+            params: &[],
+            members: &[],
+            gear_sets: &[],
+            shift_elements: &[],
+            knots,
+            gears: &[],
+            input_member: MemberId(0),
+            output_members: &[],
+            engine: None,
+            rig_loads: &[],
+            vehicle: None,
+            audit: &[],
+            jacobian_pattern: &[],
+        }
+    }
+
+    #[test]
+    fn knots_are_the_named_run_or_nothing() {
+        let knots = [(0.0, 0.1), (2.0, 0.12), (20.0, 0.125), (0.0, 1.0)];
+        let d = description(&knots);
+        assert_eq!(d.knots(Knots { start: 1, len: 2 }), &knots[1..3]);
+        assert!(d.knots(Knots { start: 3, len: 2 }).is_empty());
+        assert!(d.knots(Knots { start: 9, len: 0 }).is_empty());
+    }
+
+    #[test]
+    fn element_sets_add_remove_and_iterate() {
+        let a = ElementSet::EMPTY.with(ElementId(0)).with(ElementId(5));
+        let b = ElementSet::EMPTY.with(ElementId(5));
+        assert_eq!(a.len(), 2);
+        assert!(a.contains(ElementId(5)) && !a.contains(ElementId(1)));
+        assert!(!a.contains(ElementId(70)));
+        let mut rest = a.minus(b).iter();
+        assert_eq!(rest.next(), Some(ElementId(0)));
+        assert_eq!(rest.next(), None);
+        assert!(b.minus(a).is_empty());
+    }
 }

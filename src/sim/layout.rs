@@ -98,11 +98,11 @@ impl Info {
         let output_member = d
             .output_members
             .first()
-            .ok_or_else(|| format!("model `{}` has no output member", s(&d.name)))?
+            .ok_or_else(|| format!("model `{}` has no output member", d.name))?
             .index();
         Ok(Info {
-            name: s(&d.name),
-            source: s(&d.source),
+            name: d.name.to_string(),
+            source: d.source.to_string(),
             states: d
                 .states
                 .iter()
@@ -145,7 +145,7 @@ impl Info {
                     radius: e.radius,
                     faces: e.faces,
                     sigma0: e.sigma0,
-                    curve: e.friction_curve.to_vec(),
+                    curve: d.knots(e.friction_curve).to_vec(),
                 })
                 .collect(),
             gear_sets: d

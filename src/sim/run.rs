@@ -124,7 +124,7 @@ pub fn model_topology<M: Model>(model: &M) -> Result<Topology, SimError> {
 fn info_of<M: Model>(model: &M) -> Result<Info, SimError> {
     let d = model.description();
     Info::new(&d).map_err(|message| SimError::Model {
-        model: d.name.as_ref().to_string(),
+        model: d.name.to_string(),
         message,
     })
 }
