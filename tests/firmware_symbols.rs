@@ -207,7 +207,7 @@ fn the_firmware_static_library_has_no_allocator() {
         "orrery_firmware::Drive::step",
         "orrery_firmware::launch",
         "orrery_firmware::derivative",
-        "Integrator<_>::step_fixed",
+        "rosenbrock::Core<D,W>::step_fixed",
         "System<29_usize>>::jacobian",
     ] {
         assert!(demangled.contains(needle), "{needle} is not in the rlib");
