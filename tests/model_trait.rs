@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::Rng;
+use common::{Rng, random_point};
 use orrery::compiler::compile_str;
 use orrery::models::{nine_speed, nine_speed_audit, simpson, simpson_audit};
 use orrery::runtime::Model;
@@ -236,42 +236,6 @@ fn assert_same_description<A: AsRef<str>, B: AsRef<str>>(a: &Description<A>, b: 
     }
     assert_eq!(a.audit, b.audit, "audit");
     assert_eq!(a.jacobian_pattern, b.jacobian_pattern, "jacobian pattern");
-}
-
-/// A random, physically plausible point: state by kind, throttle in [0, 1],
-/// pressures up to 22 bar, input rates of either sign.
-fn random_point<S: AsRef<str>>(
-    rng: &mut Rng,
-    d: &Description<S>,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let x = d
-        .states
-        .iter()
-        .map(|s| match s.kind {
-            StateKind::MemberSpeed => rng.uniform(-200.0, 700.0),
-            StateKind::GearSetTwist => rng.uniform(-5e-3, 5e-3),
-            StateKind::FrictionState => rng.uniform(-4e-5, 4e-5),
-            StateKind::Pressure => rng.uniform(0.0, 22e5),
-            StateKind::ShaftTwist => rng.uniform(-0.2, 0.2),
-            StateKind::WheelSpeed => rng.uniform(0.0, 120.0),
-            StateKind::VehicleSpeed => rng.uniform(0.0, 45.0),
-            StateKind::Energy => rng.uniform(0.0, 1e5),
-        })
-        .collect();
-    let (mut u, mut du) = (Vec::new(), Vec::new());
-    for v in d.inputs {
-        match v.kind {
-            InputKind::Throttle => {
-                u.push(rng.uniform(0.0, 1.0));
-                du.push(rng.uniform(-1.0, 1.0));
-            }
-            InputKind::PressureCommand(_) => {
-                u.push(rng.uniform(0.0, 22e5));
-                du.push(rng.uniform(-1e6, 1e6));
-            }
-        }
-    }
-    (x, u, du)
 }
 
 /// |a − b| ≤ 1e-12·max(|b|, 1e-9): relative, with an absolute floor far

@@ -284,6 +284,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
         let (i, j) = (lit(i), lit(j));
         quote!((#i, #j))
     });
+    let lu_plan = lu_plan_tokens(rt, eq.states.len(), &ex.jacobian);
 
     // ∂f/∂t.
     let ft_assign: Vec<Assignment> = ex
@@ -340,6 +341,9 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             pub const JACOBIAN_PATTERN: [(usize, usize); JACOBIAN_NNZ] = [#(#pattern),*];
             #[doc = #listing_doc]
             pub const LISTING: &str = #listing;
+            /// The sparse LU plan of 1/(hγ)·I − J over [`JACOBIAN_PATTERN`]
+            /// (pivot order and elimination tape, chosen by the compiler).
+            pub static LU_PLAN: #rt::LuPlan<'static> = #lu_plan;
 
             #tables
 
@@ -445,6 +449,10 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
 
                 fn next_breakpoint(&self, t: f64) -> Option<f64> {
                     self.inputs.next_breakpoint(t)
+                }
+
+                fn lu_plan(&self) -> Option<#rt::LuPlan<'_>> {
+                    Some(LU_PLAN)
                 }
             }
 
@@ -817,3 +825,49 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
 
 /// The runtime's description types, as the compiler sees them.
 use orrery_runtime::model as model_id;
+
+/// The generated `LU_PLAN` static: the runtime's planner run on the
+/// Jacobian pattern at compile time, written out as literals (the same
+/// planner builds the plan of an interpreted model at run time, so both
+/// factor identically).
+fn lu_plan_tokens<E>(rt: &TokenStream, n: usize, jacobian: &[(usize, usize, E)]) -> TokenStream {
+    let pattern: Vec<(u32, u32)> = jacobian
+        .iter()
+        .map(|&(i, j, _)| (i as u32, j as u32))
+        .collect();
+    let plan = orrery_runtime::sparse::OwnedLuPlan::build(n, &pattern);
+    let pairs = |v: &[(u32, u32)]| {
+        let items = v.iter().map(|&(a, b)| {
+            let (a, b) = (lit(a as usize), lit(b as usize));
+            quote!((#a, #b))
+        });
+        quote!(&[#(#items),*])
+    };
+    let list = |v: &[u32]| {
+        let items = v.iter().map(|&a| lit(a as usize));
+        quote!(&[#(#items),*])
+    };
+    let (entries, lower, upper) = (pairs(&plan.entries), pairs(&plan.lower), pairs(&plan.upper));
+    let (diag, order, lower_start, upper_start, updates) = (
+        list(&plan.diag),
+        list(&plan.order),
+        list(&plan.lower_start),
+        list(&plan.upper_start),
+        list(&plan.updates),
+    );
+    let (n, slots) = (lit(plan.n), lit(plan.slots));
+    quote! {
+        #rt::LuPlan {
+            n: #n,
+            slots: #slots,
+            entries: #entries,
+            diag: #diag,
+            order: #order,
+            lower_start: #lower_start,
+            lower: #lower,
+            upper_start: #upper_start,
+            upper: #upper,
+            updates: #updates,
+        }
+    }
+}

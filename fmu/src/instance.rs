@@ -13,7 +13,8 @@ use orrery_compiler::Compiled;
 use orrery_compiler::interpret::InterpretedModel;
 use orrery_compiler::symbolic::{Layout as TapeLayout, Tape};
 use orrery_runtime::model::ParamId;
-use orrery_runtime::{DynIntegrator, DynOptions, DynSystem, Method, Model};
+use orrery_runtime::sparse::OwnedLuPlan;
+use orrery_runtime::{DynIntegrator, DynOptions, DynSystem, LuPlan, Method, Model};
 use std::cell::RefCell;
 use std::fmt;
 
@@ -139,6 +140,8 @@ struct Driven<'a> {
     u0: &'a [f64],
     du: &'a [f64],
     u: RefCell<Vec<f64>>,
+    /// The sparse LU plan of the model's Jacobian pattern.
+    lu_plan: &'a OwnedLuPlan,
 }
 
 impl Driven<'_> {
@@ -167,6 +170,10 @@ impl DynSystem for Driven<'_> {
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
         self.with_u(t, |u| self.model.dfdt(t, x, u, self.du, ft));
     }
+
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
+        Some(self.lu_plan.as_plan())
+    }
 }
 
 /// A snapshot of everything that evolves (`fmi2GetFMUstate`).
@@ -189,6 +196,8 @@ pub struct Instance {
     phase: Phase,
     structure: Structure,
     model: InterpretedModel,
+    /// The sparse LU plan of the model's Jacobian (for the CS steps).
+    lu_plan: OwnedLuPlan,
     sens: Sensitivities,
     t: f64,
     x: Vec<f64>,
@@ -236,11 +245,13 @@ impl Instance {
         let params = compiled.equations.default_params();
         let sens = Sensitivities::new(&structure, &params);
         let l = structure.layout;
+        let lu_plan = OwnedLuPlan::build(l.n, model.description().jacobian_pattern);
         Instance {
             name: name.to_string(),
             kind,
             phase: Phase::Instantiated,
             model,
+            lu_plan,
             sens,
             t: 0.0,
             x: vec![0.0; l.n],
@@ -842,6 +853,7 @@ impl Instance {
             u0: &self.u,
             du: &self.du,
             u: RefCell::new(vec![0.0; self.u.len()]),
+            lu_plan: &self.lu_plan,
         };
         let mut x = self.x.clone();
         let mut sys = sys;

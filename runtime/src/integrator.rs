@@ -44,6 +44,10 @@ pub struct Stats {
     pub lu_decomps: usize,
     /// Singular iteration matrices met (each halved h).
     pub singular: usize,
+    /// Factorizations for which the system's static sparse plan
+    /// ([`System::lu_plan`]) rejected a pivot, so the dense pivoted LU
+    /// factored the matrix instead (counted in `lu_decomps` as well).
+    pub sparse_fallbacks: usize,
 }
 
 impl Stats {
@@ -242,6 +246,10 @@ where
     #[inline(always)]
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.0.next_breakpoint(t)
+    }
+    #[inline(always)]
+    fn lu_plan(&self) -> Option<crate::sparse::LuPlan<'_>> {
+        self.0.lu_plan()
     }
 }
 

@@ -107,6 +107,7 @@ pub mod model;
 mod observer;
 mod options;
 pub mod rosenbrock;
+pub mod sparse;
 mod system;
 pub mod tableau;
 
@@ -117,4 +118,5 @@ pub use integrator::{Integrator, Stats};
 pub use model::Model;
 pub use observer::{ControlEvery, DynObserver, Observer, SampleAt, SampleEvery, Tstops};
 pub use options::{Controller, Method, Options, Tolerance};
+pub use sparse::LuPlan;
 pub use system::{DynSystem, InputSignals, System};

@@ -35,6 +35,7 @@ use crate::linalg::{lu_factor, lu_solve};
 use crate::math::{abs, is_finite, max, min, pow, sqrt};
 use crate::observer::DynObserver;
 use crate::options::{Controller, Method};
+use crate::sparse::{self, LuPlan};
 use crate::system::DynSystem;
 use crate::tableau::{Dense, MAX_STAGES, RODAS4, RODAS5P, ROS34PW2, Tableau};
 
@@ -108,6 +109,8 @@ pub(crate) trait Problem {
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]);
     /// The first breakpoint strictly after t.
     fn next_breakpoint(&self, t: f64) -> Option<f64>;
+    /// The sparse LU plan, if any.
+    fn lu_plan(&self) -> Option<LuPlan<'_>>;
 }
 
 impl<S: DynSystem + ?Sized> Problem for S {
@@ -131,6 +134,10 @@ impl<S: DynSystem + ?Sized> Problem for S {
     #[inline]
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         DynSystem::next_breakpoint(self, t)
+    }
+    #[inline]
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
+        DynSystem::lu_plan(self)
     }
 }
 
@@ -283,6 +290,29 @@ enum Fail {
     Singular(usize),
     /// Non-finite value in this component.
     NonFinite(usize, Quantity),
+}
+
+/// Whether a sparse plan has the shape of an n-dimensional system's (the
+/// lengths the tape is indexed by; the indices themselves are the
+/// planner's, see `LuPlan::is_consistent`).
+#[inline]
+fn fits(p: &LuPlan<'_>, n: usize) -> bool {
+    p.n == n
+        && p.slots <= n * n
+        && p.diag.len() == n
+        && p.order.len() == n
+        && p.lower_start.len() == n + 1
+        && p.upper_start.len() == n + 1
+}
+
+/// The reciprocals of the error weights 1/(atol_i + rtol_i·|y_i|) into
+/// `out` (the scaling of the sparse pivot check).
+#[inline]
+fn inverse_weights<'o>(out: &'o mut [f64], y: &[f64], rtol: &[f64], atol: &[f64]) -> &'o [f64] {
+    for (((o, &yi), &r), &a) in out.iter_mut().zip(y).zip(rtol).zip(atol) {
+        *o = 1.0 / (a + r * abs(yi));
+    }
+    out
 }
 
 /// Whether a and b are equal up to rounding (relative 64 ulp).
@@ -882,13 +912,31 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         let (rtol, atol) = (&self.set.rtol[..n], &self.set.atol[..n]);
 
         let fac = 1.0 / (h * tab.gamma);
-        for (l, &j) in lu.iter_mut().zip(jac) {
-            *l = -j;
+        // The sparse plan when the system has one that fits (an O(1) check:
+        // a plan from the planner or the compiler is consistent), else, or
+        // when a static pivot is rejected, the dense pivoted LU.
+        let plan = sys.lu_plan().filter(|p| fits(p, n));
+        let plan = match plan {
+            Some(p) => {
+                match sparse::factor(&p, jac, fac, inverse_weights(tmp, y, rtol, atol), lu) {
+                    Ok(()) => Some(p),
+                    Err(_) => {
+                        self.stats.sparse_fallbacks += 1;
+                        None
+                    }
+                }
+            }
+            None => None,
+        };
+        if plan.is_none() {
+            for (l, &j) in lu.iter_mut().zip(jac) {
+                *l = -j;
+            }
+            for i in 0..n {
+                lu[i * n + i] += fac;
+            }
+            lu_factor(self.dim, lu, piv).map_err(Fail::Singular)?;
         }
-        for i in 0..n {
-            lu[i * n + i] += fac;
-        }
-        lu_factor(self.dim, lu, piv).map_err(Fail::Singular)?;
         self.stats.lu_decomps += 1;
         for s in 0..ST {
             if s == 0 {
@@ -924,7 +972,10 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                     }
                 }
             }
-            lu_solve(self.dim, lu, piv, rhs);
+            match &plan {
+                Some(p) => sparse::solve(p, lu, rhs),
+                None => lu_solve(self.dim, lu, piv, rhs),
+            }
             u[s * n..s * n + n].copy_from_slice(rhs);
         }
         ynew.copy_from_slice(y);

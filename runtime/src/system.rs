@@ -1,5 +1,7 @@
 //! The interface between a model and an integrator.
 
+use crate::sparse::LuPlan;
+
 /// A first-order ODE system x' = f(t, x) of fixed dimension `N`.
 ///
 /// Generated models implement it; so can hand-written systems (the stiff test
@@ -28,6 +30,19 @@ pub trait System<const N: usize> {
     /// across it.
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         let _ = t;
+        None
+    }
+
+    /// The sparse LU plan of the iteration matrix 1/(hγ)·I − J, from the
+    /// Jacobian's structural pattern (see [`crate::sparse`]). With one the
+    /// integrator factors along it, falling back to the dense pivoted LU
+    /// when a static pivot is too small; without one (the default) it
+    /// always uses the dense LU. Generated models return the plan the
+    /// compiler built for them.
+    ///
+    /// The plan must list every entry the Jacobian can make non-zero: an
+    /// entry outside it is ignored by the factorization.
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
         None
     }
 }
@@ -68,6 +83,12 @@ pub trait DynSystem {
     /// (see [`System::next_breakpoint`]).
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         let _ = t;
+        None
+    }
+
+    /// The sparse LU plan of the iteration matrix, if any (see
+    /// [`System::lu_plan`]).
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
         None
     }
 }

@@ -42,6 +42,9 @@ pub struct RunStats {
     pub jac_evals: usize,
     /// LU decompositions.
     pub lu_decomps: usize,
+    /// LU decompositions the sparse plan handed to the dense pivoted LU (a
+    /// static pivot failed its threshold check).
+    pub sparse_fallbacks: usize,
     /// Wall time of the integration, s.
     pub wall_time_s: f64,
 }
@@ -171,11 +174,15 @@ impl Results {
     pub fn write_csv<W: Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         w.write_record(self.columns.iter().map(|c| c.name.as_str()))?;
-        let mut row = Vec::with_capacity(self.columns.len());
+        // Shortest round-tripping decimals (ryu), written straight into the
+        // CSV writer: formatting through `Display` and a String per field
+        // was most of the time of a long run's `orrery simulate`.
+        let mut buf = ryu::Buffer::new();
         for k in 0..self.len() {
-            row.clear();
-            row.extend(self.data.iter().map(|col| format!("{}", col[k])));
-            w.write_record(&row)?;
+            for col in &self.data {
+                w.write_field(buf.format(col[k]))?;
+            }
+            w.write_record(None::<&[u8]>)?;
         }
         w.flush()?;
         Ok(())

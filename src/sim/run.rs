@@ -25,7 +25,9 @@ use super::results::{Column, ElementColumns, Event, GearSetColumns, Layout, Resu
 use super::scenario::{Scenario, UpshiftRpm};
 use orrery_compiler::analysis::{kinematics, statics};
 use orrery_compiler::topology::Topology;
+use orrery_runtime::LuPlan;
 use orrery_runtime::model::{AuditChannel, StateKind};
+use orrery_runtime::sparse::OwnedLuPlan;
 use orrery_runtime::{DynIntegrator, DynObserver, DynOptions, DynSystem, Method, Model};
 use serde::Serialize;
 use std::collections::VecDeque;
@@ -610,6 +612,10 @@ pub struct Plant<'m, M> {
     n: usize,
     /// One profile per model input, in input order (SI units).
     pub profiles: Vec<Profile>,
+    /// The sparse LU plan of the model's Jacobian pattern (the planner the
+    /// compiler runs for generated code, so compiled and interpreted models
+    /// factor alike).
+    lu_plan: OwnedLuPlan,
 }
 
 impl<M: Model> Plant<'_, M> {
@@ -650,6 +656,10 @@ impl<M: Model> DynSystem for Plant<'_, M> {
             .iter()
             .filter_map(|p| p.next_breakpoint(t))
             .min_by(f64::total_cmp)
+    }
+
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
+        Some(self.lu_plan.as_plan())
     }
 }
 
@@ -1079,6 +1089,7 @@ pub fn simulate<M: Model>(
         model,
         n,
         profiles: resolved.profiles.clone(),
+        lu_plan: OwnedLuPlan::build(n, model.description().jacobian_pattern),
     };
     let mut locked = vec![false; info.elements.len()];
     // Elements engaged at the start count as locked from t = 0.
@@ -1130,6 +1141,7 @@ pub fn simulate<M: Model>(
             f_evals: stats.f_evals,
             jac_evals: stats.jac_evals,
             lu_decomps: stats.lu_decomps,
+            sparse_fallbacks: stats.sparse_fallbacks,
             wall_time_s: wall,
         },
         layout,

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+use orrery::runtime::model::{Description, InputKind, StateKind};
+
 /// A small deterministic generator (SplitMix64) so test states are
 /// reproducible without a dependency.
 pub struct Rng(u64);
@@ -23,4 +25,40 @@ impl Rng {
         let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
         lo + (hi - lo) * u
     }
+}
+
+/// A random, physically plausible point: state by kind, throttle in [0, 1],
+/// pressures up to 22 bar, input rates of either sign.
+pub fn random_point<S: AsRef<str>>(
+    rng: &mut Rng,
+    d: &Description<S>,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let x = d
+        .states
+        .iter()
+        .map(|s| match s.kind {
+            StateKind::MemberSpeed => rng.uniform(-200.0, 700.0),
+            StateKind::GearSetTwist => rng.uniform(-5e-3, 5e-3),
+            StateKind::FrictionState => rng.uniform(-4e-5, 4e-5),
+            StateKind::Pressure => rng.uniform(0.0, 22e5),
+            StateKind::ShaftTwist => rng.uniform(-0.2, 0.2),
+            StateKind::WheelSpeed => rng.uniform(0.0, 120.0),
+            StateKind::VehicleSpeed => rng.uniform(0.0, 45.0),
+            StateKind::Energy => rng.uniform(0.0, 1e5),
+        })
+        .collect();
+    let (mut u, mut du) = (Vec::new(), Vec::new());
+    for v in d.inputs {
+        match v.kind {
+            InputKind::Throttle => {
+                u.push(rng.uniform(0.0, 1.0));
+                du.push(rng.uniform(-1.0, 1.0));
+            }
+            InputKind::PressureCommand(_) => {
+                u.push(rng.uniform(0.0, 22e5));
+                du.push(rng.uniform(-1e6, 1e6));
+            }
+        }
+    }
+    (x, u, du)
 }

@@ -1,0 +1,461 @@
+//! Sparse LU of the Rosenbrock iteration matrix 1/(hγ)·I − J along a plan
+//! fixed before the integration starts.
+//!
+//! The Jacobians of generated models are sparse (the nine-speed model:
+//! 120 structural non-zeros of 841) and their pattern is known at compile
+//! time, so everything symbolic about the factorization — the pivot order,
+//! the fill-in, where every update lands — is decided once by
+//! [`LuPlan::build`](crate::sparse::OwnedLuPlan::build) (feature `alloc`; the
+//! compiler calls it and writes the plan into the generated code as a
+//! `static`). What is left for run time is a short index tape: gather J's
+//! non-zeros, add the shift, eliminate, and two triangular sweeps. No heap,
+//! no panics for any input.
+//!
+//! Pivots are static and on the diagonal, in the planner's order. That is
+//! only safe while each pivot is large against the entries it eliminates,
+//! so [`factor`] checks every pivot against the rule of threshold partial
+//! pivoting: |a_kk| ≥ τ·max_i |a_ik| over the column still to be eliminated
+//! (τ = [`PIVOT_THRESHOLD`]), which bounds every multiplier by 1/τ. A
+//! pivot that fails (or is zero or not finite) makes `factor` return
+//! [`PivotRejected`], and the integrator factors the same matrix with the
+//! dense pivoted LU instead (`crate::linalg`): a poor static pivot costs
+//! time, never accuracy.
+//!
+//! The rule is applied to the matrix in the units the step's error is
+//! measured in: D⁻¹·A·D with D = diag(s), s_i = atol_i + rtol_i·|y_i| the
+//! integrator's error weights. A model's states differ by ten orders of
+//! magnitude in their units (a bristle deflection of 1e-5 rad, a pressure
+//! of 1e6 Pa), so in raw units the column of a bristle state holds entries
+//! of 1e12 against a diagonal of 1e7 and every factorization would be
+//! rejected, although in the weighted norm those pivots are large. The
+//! symmetric scaling leaves the diagonal, the order and the factors'
+//! rounding unchanged; only the check sees it.
+//!
+//! Why diagonal pivots suit this matrix: for small hγ the shift 1/(hγ)
+//! dominates the diagonal; and the energy quadratures of an audited model
+//! (states that nothing reads, whose Jacobian columns are empty) are
+//! eliminated first with no update to the dynamic block, so their rows can
+//! no longer steal pivots from it, as they did in the dense pivoted LU
+//! (issue 11: 80–90× the steps at rtol 1e-12).
+
+use crate::math::{abs, is_finite};
+
+/// The threshold τ of the static-pivot check: every multiplier is at most
+/// 1/τ in magnitude. 0.01 is the loose end of the values sparse direct
+/// solvers use for threshold pivoting (0.1 is UMFPACK's default); looser
+/// keeps the static order more often, and growth is still bounded per
+/// step. Measured on the shipped models: see `tests/sparse_lu.rs`.
+pub const PIVOT_THRESHOLD: f64 = 1e-3;
+
+/// The symbolic LU factorization of an n × n matrix with a given pattern:
+/// its pivot order and the index tape that eliminates along it. Borrowed
+/// slices, so a generated model holds it in a `static` and a run-time model
+/// lends its [`OwnedLuPlan`](crate::sparse::OwnedLuPlan).
+///
+/// Value slots: the factors (L strictly below, U on and above the diagonal,
+/// in the original row and column indices) live in `slots` values of a
+/// flat buffer; the tape addresses them by slot number.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LuPlan<'a> {
+    /// The dimension n.
+    pub n: usize,
+    /// Number of value slots of the factors (structural non-zeros of L + U,
+    /// fill-in included).
+    pub slots: usize,
+    /// For every structural non-zero (i, j) of J, its row-major dense index
+    /// i·n + j and its slot.
+    pub entries: &'a [(u32, u32)],
+    /// The slot of the diagonal (i, i), by row i.
+    pub diag: &'a [u32],
+    /// The pivot order: step s eliminates row and column `order[s]`.
+    pub order: &'a [u32],
+    /// Step s's column below the pivot is `lower[lower_start[s]..lower_start[s + 1]]`.
+    pub lower_start: &'a [u32],
+    /// (row i, slot of (i, k)) of the entries of L, step by step.
+    pub lower: &'a [(u32, u32)],
+    /// Step s's row right of the pivot is `upper[upper_start[s]..upper_start[s + 1]]`.
+    pub upper_start: &'a [u32],
+    /// (column j, slot of (k, j)) of the entries of U off the diagonal, step by step.
+    pub upper: &'a [(u32, u32)],
+    /// The slots the updates a_ij −= l_ik·u_kj write, step by step, for each
+    /// lower entry (in order) the upper entries (in order).
+    pub updates: &'a [u32],
+}
+
+/// A static pivot failed the threshold check (or was zero or not finite):
+/// the matrix must be factored with pivoting. Carries the row/column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PivotRejected(pub usize);
+
+impl LuPlan<'_> {
+    /// Whether the tape is consistent (every index in range, every start
+    /// array monotone and complete), so that [`factor`] and [`solve`]
+    /// cannot index out of bounds. The integrator checks it once per
+    /// integration and ignores a plan that fails (dense LU then).
+    pub fn is_consistent(&self, n: usize) -> bool {
+        let n_ok = self.n == n;
+        let slots = self.slots;
+        let in_slots = |s: u32| (s as usize) < slots;
+        let in_n = |i: u32| (i as usize) < n;
+        let starts_ok = |start: &[u32], len: usize| {
+            start.len() == n + 1
+                && start.first() == Some(&0)
+                && start.last().map(|&e| e as usize) == Some(len)
+                && start.windows(2).all(|w| w[0] <= w[1])
+        };
+        if !(n_ok
+            && self.diag.len() == n
+            && self.order.len() == n
+            && starts_ok(self.lower_start, self.lower.len())
+            && starts_ok(self.upper_start, self.upper.len())
+            && slots <= n * n)
+        {
+            return false;
+        }
+        let mut updates = 0usize;
+        for s in 0..n {
+            let nl = (self.lower_start[s + 1] - self.lower_start[s]) as usize;
+            let nu = (self.upper_start[s + 1] - self.upper_start[s]) as usize;
+            updates += nl * nu;
+        }
+        updates == self.updates.len()
+            && self
+                .entries
+                .iter()
+                .all(|&(d, s)| (d as usize) < n * n && in_slots(s))
+            && self.diag.iter().all(|&s| in_slots(s))
+            && self.order.iter().all(|&k| in_n(k))
+            && self.lower.iter().all(|&(i, s)| in_n(i) && in_slots(s))
+            && self.upper.iter().all(|&(j, s)| in_n(j) && in_slots(s))
+            && self.updates.iter().all(|&s| in_slots(s))
+    }
+}
+
+/// Factors 1/(hγ)·I − J into `vals` (at least `plan.slots` long) along the
+/// plan: `jac` is the dense row-major n·n Jacobian, `shift` = 1/(hγ),
+/// `inv_weight` the reciprocals 1/s_i of the error weights the pivot check
+/// scales by (see the module docs; all ones for the raw matrix). On
+/// success the diagonal slots hold the reciprocals of the pivots (the
+/// solves multiply). On a rejected pivot `vals` is garbage.
+///
+/// The plan must be consistent for n ([`LuPlan::is_consistent`]); the
+/// integrator checks that before it uses one.
+#[inline]
+pub fn factor(
+    plan: &LuPlan<'_>,
+    jac: &[f64],
+    shift: f64,
+    inv_weight: &[f64],
+    vals: &mut [f64],
+) -> Result<(), PivotRejected> {
+    let inv_weight = &inv_weight[..plan.n];
+    let vals = &mut vals[..plan.slots];
+    vals.fill(0.0);
+    for &(d, s) in plan.entries {
+        vals[s as usize] = -jac[d as usize];
+    }
+    for &s in plan.diag {
+        vals[s as usize] += shift;
+    }
+    let mut up = 0usize;
+    for step in 0..plan.n {
+        let k = plan.order[step] as usize;
+        let lower =
+            &plan.lower[plan.lower_start[step] as usize..plan.lower_start[step + 1] as usize];
+        let upper =
+            &plan.upper[plan.upper_start[step] as usize..plan.upper_start[step + 1] as usize];
+        let dk_slot = plan.diag[k] as usize;
+        let pivot = vals[dk_slot];
+        let mut big = 0.0;
+        for &(i, s) in lower {
+            let v = abs(vals[s as usize]) * inv_weight[i as usize];
+            if v > big {
+                big = v;
+            }
+        }
+        let scaled_pivot = abs(pivot) * inv_weight[k];
+        if !(is_finite(pivot)
+            && pivot != 0.0
+            && is_finite(big)
+            && big * PIVOT_THRESHOLD <= scaled_pivot)
+        {
+            return Err(PivotRejected(k));
+        }
+        let inv = 1.0 / pivot;
+        vals[dk_slot] = inv;
+        for &(_, ls) in lower {
+            let l = vals[ls as usize] * inv;
+            vals[ls as usize] = l;
+            let targets = &plan.updates[up..up + upper.len()];
+            up += upper.len();
+            if l != 0.0 {
+                for (&(_, us), &t) in upper.iter().zip(targets) {
+                    vals[t as usize] -= l * vals[us as usize];
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves (1/(hγ)·I − J)·x = b in place with the factors of [`factor`].
+#[inline]
+pub fn solve(plan: &LuPlan<'_>, vals: &[f64], b: &mut [f64]) {
+    let n = plan.n;
+    let b = &mut b[..n];
+    for step in 0..n {
+        let k = plan.order[step] as usize;
+        let bk = b[k];
+        if bk != 0.0 {
+            let lower =
+                &plan.lower[plan.lower_start[step] as usize..plan.lower_start[step + 1] as usize];
+            for &(i, s) in lower {
+                b[i as usize] -= vals[s as usize] * bk;
+            }
+        }
+    }
+    for step in (0..n).rev() {
+        let k = plan.order[step] as usize;
+        let upper =
+            &plan.upper[plan.upper_start[step] as usize..plan.upper_start[step + 1] as usize];
+        let mut x = b[k];
+        for &(j, s) in upper {
+            x -= vals[s as usize] * b[j as usize];
+        }
+        b[k] = x * vals[plan.diag[k] as usize];
+    }
+}
+
+#[cfg(feature = "alloc")]
+pub use plan::OwnedLuPlan;
+
+#[cfg(feature = "alloc")]
+mod plan {
+    //! The planner: a Markowitz order of diagonal pivots and the symbolic
+    //! elimination that records the tape.
+    use alloc::collections::BTreeSet;
+    use alloc::vec::Vec;
+
+    use super::LuPlan;
+
+    /// An [`LuPlan`] that owns its tape (built at run time, or by the
+    /// compiler before it writes the plan out as a `static`).
+    #[derive(Clone, Debug, PartialEq, Eq)]
+    pub struct OwnedLuPlan {
+        /// The dimension.
+        pub n: usize,
+        /// See [`LuPlan::slots`].
+        pub slots: usize,
+        /// See [`LuPlan::entries`].
+        pub entries: Vec<(u32, u32)>,
+        /// See [`LuPlan::diag`].
+        pub diag: Vec<u32>,
+        /// See [`LuPlan::order`].
+        pub order: Vec<u32>,
+        /// See [`LuPlan::lower_start`].
+        pub lower_start: Vec<u32>,
+        /// See [`LuPlan::lower`].
+        pub lower: Vec<(u32, u32)>,
+        /// See [`LuPlan::upper_start`].
+        pub upper_start: Vec<u32>,
+        /// See [`LuPlan::upper`].
+        pub upper: Vec<(u32, u32)>,
+        /// See [`LuPlan::updates`].
+        pub updates: Vec<u32>,
+    }
+
+    impl OwnedLuPlan {
+        /// Plans the LU of an n × n matrix whose structural non-zeros are
+        /// `pattern` ((row, column) pairs; the diagonal is added, duplicates
+        /// and out-of-range pairs are ignored).
+        ///
+        /// Order: Markowitz's rule restricted to the diagonal — at each step
+        /// the pivot k with the fewest (r_k − 1)·(c_k − 1) updates in the
+        /// remaining pattern (ties: fewer r_k + c_k, then the lower index),
+        /// which keeps fill-in low and eliminates rows whose columns are
+        /// empty (the audit quadratures) first, at no cost.
+        pub fn build(n: usize, pattern: &[(u32, u32)]) -> Self {
+            let mut rows: Vec<BTreeSet<usize>> = (0..n).map(|i| BTreeSet::from([i])).collect();
+            let mut cols: Vec<BTreeSet<usize>> = (0..n).map(|j| BTreeSet::from([j])).collect();
+            let mut jac_entries: BTreeSet<(usize, usize)> = BTreeSet::new();
+            for &(i, j) in pattern {
+                let (i, j) = (i as usize, j as usize);
+                if i < n && j < n {
+                    rows[i].insert(j);
+                    cols[j].insert(i);
+                    jac_entries.insert((i, j));
+                }
+            }
+            // The symbolic elimination: `rows`/`cols` hold the active
+            // submatrix; the factors' pattern accumulates in `lu`.
+            let mut lu: BTreeSet<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
+            lu.extend(jac_entries.iter().copied());
+            let mut done = alloc::vec![false; n];
+            let mut order = Vec::with_capacity(n);
+            let mut steps: Vec<(Vec<usize>, Vec<usize>)> = Vec::with_capacity(n);
+            for _ in 0..n {
+                let k = (0..n)
+                    .filter(|&k| !done[k])
+                    .min_by_key(|&k| {
+                        let (r, c) = (rows[k].len(), cols[k].len());
+                        ((r - 1) * (c - 1), r + c, k)
+                    })
+                    .expect("one pivot left per remaining step");
+                done[k] = true;
+                order.push(k);
+                let below: Vec<usize> = cols[k].iter().copied().filter(|&i| i != k).collect();
+                let right: Vec<usize> = rows[k].iter().copied().filter(|&j| j != k).collect();
+                for &i in &below {
+                    for &j in &right {
+                        lu.insert((i, j));
+                        rows[i].insert(j);
+                        cols[j].insert(i);
+                    }
+                }
+                for &i in &below {
+                    rows[i].remove(&k);
+                }
+                for &j in &right {
+                    cols[j].remove(&k);
+                }
+                rows[k].clear();
+                cols[k].clear();
+                steps.push((below, right));
+            }
+            // Slots in row-major order of the factors' pattern.
+            let index: alloc::collections::BTreeMap<(usize, usize), u32> = lu
+                .iter()
+                .enumerate()
+                .map(|(s, &ij)| (ij, s as u32))
+                .collect();
+            let at = |i: usize, j: usize| index[&(i, j)];
+            let entries = jac_entries
+                .iter()
+                .map(|&(i, j)| ((i * n + j) as u32, at(i, j)))
+                .collect();
+            let diag = (0..n).map(|i| at(i, i)).collect();
+            let mut lower_start = alloc::vec![0u32];
+            let mut upper_start = alloc::vec![0u32];
+            let (mut lower, mut upper, mut updates) = (Vec::new(), Vec::new(), Vec::new());
+            for (&k, (below, right)) in order.iter().zip(&steps) {
+                for &i in below {
+                    lower.push((i as u32, at(i, k)));
+                    for &j in right {
+                        updates.push(at(i, j));
+                    }
+                }
+                for &j in right {
+                    upper.push((j as u32, at(k, j)));
+                }
+                lower_start.push(lower.len() as u32);
+                upper_start.push(upper.len() as u32);
+            }
+            OwnedLuPlan {
+                n,
+                slots: lu.len(),
+                entries,
+                diag,
+                order: order.iter().map(|&k| k as u32).collect(),
+                lower_start,
+                lower,
+                upper_start,
+                upper,
+                updates,
+            }
+        }
+
+        /// The plan as borrowed slices.
+        pub fn as_plan(&self) -> LuPlan<'_> {
+            LuPlan {
+                n: self.n,
+                slots: self.slots,
+                entries: &self.entries,
+                diag: &self.diag,
+                order: &self.order,
+                lower_start: &self.lower_start,
+                lower: &self.lower,
+                upper_start: &self.upper_start,
+                upper: &self.upper,
+                updates: &self.updates,
+            }
+        }
+    }
+}
+
+#[cfg(all(test, feature = "alloc"))]
+mod tests {
+    use super::*;
+    use alloc::vec;
+    use alloc::vec::Vec;
+
+    /// An arrow matrix (dense last row and column, diagonal otherwise)
+    /// ordered badly by index: eliminating row 0 first fills everything.
+    /// Markowitz leaves the hub to the end, so no fill at all.
+    #[test]
+    fn markowitz_avoids_the_fill_of_an_arrow_matrix() {
+        let n = 6;
+        let mut pattern = Vec::new();
+        for i in 0..n as u32 {
+            pattern.push((0, i));
+            pattern.push((i, 0));
+        }
+        let plan = OwnedLuPlan::build(n, &pattern);
+        // The hub goes when only one other row is left (a 2 × 2 block).
+        assert!(plan.order[n - 2..].contains(&0), "{:?}", plan.order);
+        // Structural non-zeros: the diagonal plus the arrow's 2(n − 1).
+        assert_eq!(plan.slots, n + 2 * (n - 1));
+        assert!(plan.as_plan().is_consistent(n));
+        assert!(!plan.as_plan().is_consistent(n + 1));
+    }
+
+    #[test]
+    fn factors_and_solves_a_small_unsymmetric_system() {
+        // J with entries on a random-looking pattern; M = 3·I − J.
+        let n = 4;
+        let jac = [
+            1.0, 0.0, 2.0, 0.0, //
+            0.0, -1.0, 0.0, 0.5, //
+            -2.0, 0.0, 0.0, 1.0, //
+            0.0, 3.0, -1.0, 0.0,
+        ];
+        let pattern: Vec<(u32, u32)> = (0..n * n)
+            .filter(|&k| jac[k] != 0.0)
+            .map(|k| ((k / n) as u32, (k % n) as u32))
+            .collect();
+        let plan = OwnedLuPlan::build(n, &pattern);
+        let plan = plan.as_plan();
+        let mut vals = vec![0.0; plan.slots];
+        factor(&plan, &jac, 3.0, &[1.0; 4], &mut vals).unwrap();
+        let x_true = [1.0, -2.0, 0.5, 4.0];
+        let mut b = [0.0; 4];
+        for i in 0..n {
+            for j in 0..n {
+                let m = if i == j { 3.0 } else { 0.0 } - jac[i * n + j];
+                b[i] += m * x_true[j];
+            }
+        }
+        solve(&plan, &vals, &mut b);
+        for i in 0..n {
+            assert!((b[i] - x_true[i]).abs() < 1e-14, "{b:?}");
+        }
+    }
+
+    #[test]
+    fn a_zero_or_non_finite_pivot_is_rejected() {
+        let plan = OwnedLuPlan::build(1, &[(0, 0)]);
+        let mut vals = [0.0];
+        assert_eq!(
+            factor(&plan.as_plan(), &[2.0], 2.0, &[1.0], &mut vals),
+            Err(PivotRejected(0))
+        );
+        assert_eq!(
+            factor(&plan.as_plan(), &[f64::NAN], 2.0, &[1.0], &mut vals),
+            Err(PivotRejected(0))
+        );
+        assert_eq!(
+            factor(&plan.as_plan(), &[1.0], 2.0, &[1.0], &mut vals),
+            Ok(())
+        );
+        assert_eq!(vals[0], 1.0);
+    }
+}

@@ -1,0 +1,361 @@
+//! The generated sparse factorization (`orrery_runtime::sparse`, the plan
+//! each generated model carries as `LU_PLAN`) against a dense LU with
+//! partial pivoting written here, independently of the runtime: on random
+//! states of every shipped model (and the Lepelletier fixture), over the
+//! range of step sizes the integrator uses, the solutions agree to 1e-12
+//! relative. A pivot the static order cannot take is caught by the
+//! threshold check, and the integrator then falls back to the dense LU.
+
+mod common;
+
+use common::{Rng, random_point};
+use orrery::compiler::compile_str;
+use orrery::models::{nine_speed, nine_speed_audit, simpson, simpson_audit};
+use orrery::runtime::model::StateKind;
+use orrery::runtime::sparse::{self, OwnedLuPlan, PIVOT_THRESHOLD, PivotRejected};
+use orrery::runtime::{Integrator, LuPlan, Model, Options, System};
+
+/// Gaussian elimination with partial pivoting on a copy of the dense
+/// row-major `a`; solves a·x = b. The reference the sparse code is checked
+/// against (deliberately not the runtime's own dense LU).
+fn dense_solve(n: usize, a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut a = a.to_vec();
+    let mut x = b.to_vec();
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))
+            .unwrap();
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+            x.swap(k, p);
+        }
+        let d = a[k * n + k];
+        assert!(d != 0.0, "reference: singular matrix");
+        for i in k + 1..n {
+            let l = a[i * n + k] / d;
+            if l != 0.0 {
+                for j in k..n {
+                    a[i * n + j] -= l * a[k * n + j];
+                }
+                x[i] -= l * x[k];
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut s = x[k];
+        for j in k + 1..n {
+            s -= a[k * n + j] * x[j];
+        }
+        x[k] = s / a[k * n + k];
+    }
+    x
+}
+
+/// The iteration matrix shift·I − J, dense.
+fn iteration_matrix(n: usize, jac: &[f64], shift: f64) -> Vec<f64> {
+    let mut m: Vec<f64> = jac.iter().map(|&j| -j).collect();
+    for i in 0..n {
+        m[i * n + i] += shift;
+    }
+    m
+}
+
+/// Checks the plan of `model` against the dense reference at 60 random
+/// points × 5 step sizes; returns how many factorizations the threshold
+/// check rejected (and checks that those were few).
+fn check_model(name: &str, model: &impl Model, plan: LuPlan<'_>) -> usize {
+    let d = model.description();
+    let n = d.n();
+    assert!(plan.is_consistent(n), "{name}: inconsistent plan");
+    let mut rng = Rng::new(0x5EA7_5EED_u64.wrapping_add(n as u64));
+    let (mut tried, mut rejected, mut rejected_small_h) = (0, 0, 0);
+    // The error weights of the simulator at rtol = atol = 1e-6 (its atol
+    // scale per kind of state).
+    let scale = |k: StateKind| match k {
+        StateKind::GearSetTwist => 1e-3,
+        StateKind::FrictionState => 1e-5,
+        StateKind::Pressure => 1e5,
+        StateKind::ShaftTwist => 1e-1,
+        _ => 1.0,
+    };
+    for _ in 0..60 {
+        let (x, u, du) = random_point(&mut rng, &d);
+        let inv_w: Vec<f64> = d
+            .states
+            .iter()
+            .zip(&x)
+            .map(|(s, xi)| 1.0 / (1e-6 * scale(s.kind) + 1e-6 * xi.abs()))
+            .collect();
+        let mut jac = vec![0.0; n * n];
+        model.jacobian(0.3, &x, &u, &du, &mut jac);
+        // Rodas4's γ = 0.25 and steps from 1 µs to 0.1 s.
+        for h in [1e-6, 1e-5, 1e-4, 1e-3, 1e-1] {
+            let shift = 1.0 / (0.25 * h);
+            let m = iteration_matrix(n, &jac, shift);
+            let b: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let reference = dense_solve(n, &m, &b);
+            let mut vals = vec![f64::NAN; plan.slots];
+            tried += 1;
+            match sparse::factor(&plan, &jac, shift, &inv_w, &mut vals) {
+                Ok(()) => {
+                    let mut xs = b.clone();
+                    sparse::solve(&plan, &vals, &mut xs);
+                    let scale = reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    for i in 0..n {
+                        assert!(
+                            (xs[i] - reference[i]).abs() <= 1e-12 * scale,
+                            "{name}, h = {h:e}: x[{i}] = {:e} sparse, {:e} dense (scale {scale:e})",
+                            xs[i],
+                            reference[i]
+                        );
+                    }
+                }
+                Err(PivotRejected(k)) => {
+                    assert!(k < n);
+                    rejected += 1;
+                    if h <= 1e-4 {
+                        rejected_small_h += 1;
+                    }
+                }
+            }
+        }
+    }
+    // Random states are far rougher than a trajectory's (random slips,
+    // bristle deflections and pressures at once), and at h = 0.1 s the
+    // shift no longer dominates: there the check hands a good part to the
+    // dense LU. At the step sizes that carry the shifts (h ≤ 1e-4) the
+    // static order must carry nearly all, or the plan is worth nothing.
+    // (On real runs: `fallbacks_are_rare_on_a_real_run`.)
+    assert!(
+        rejected_small_h * 20 <= tried * 3 / 5,
+        "{name}: {rejected_small_h} factorizations at h ≤ 1e-4 rejected"
+    );
+    eprintln!("{name}: {rejected} of {tried} rejected ({rejected_small_h} at h ≤ 1e-4)");
+    rejected
+}
+
+#[test]
+fn generated_plans_agree_with_dense_lu_on_every_shipped_model() {
+    let plan = |n: usize, p: &LuPlan<'static>| {
+        assert_eq!(p.n, n);
+        *p
+    };
+    let r = [
+        check_model(
+            "nine_speed",
+            &nine_speed::NineSpeed::new(()),
+            plan(nine_speed::N, &nine_speed::LU_PLAN),
+        ),
+        check_model(
+            "nine_speed_audit",
+            &nine_speed_audit::NineSpeedAudit::new(()),
+            plan(nine_speed_audit::N, &nine_speed_audit::LU_PLAN),
+        ),
+        check_model(
+            "simpson",
+            &simpson::Simpson::new(()),
+            plan(simpson::N, &simpson::LU_PLAN),
+        ),
+        check_model(
+            "simpson_audit",
+            &simpson_audit::SimpsonAudit::new(()),
+            plan(simpson_audit::N, &simpson_audit::LU_PLAN),
+        ),
+    ];
+    eprintln!("rejected factorizations (of 300 each): {r:?}");
+}
+
+#[test]
+fn the_run_time_planner_gives_the_generated_plan() {
+    // The simulator and the FMU plan interpreted models at run time; the
+    // generated static must be the same plan, or compiled and interpreted
+    // runs would round differently.
+    let d = nine_speed::DESCRIPTION;
+    let owned = OwnedLuPlan::build(d.n(), d.jacobian_pattern);
+    assert_eq!(owned.as_plan(), nine_speed::LU_PLAN);
+    let d = simpson_audit::DESCRIPTION;
+    let owned = OwnedLuPlan::build(d.n(), d.jacobian_pattern);
+    assert_eq!(owned.as_plan(), simpson_audit::LU_PLAN);
+}
+
+#[test]
+fn an_interpreted_model_factors_like_the_dense_lu() {
+    let source = include_str!("fixtures/lepelletier.gear");
+    let model = compile_str(source).expect("the fixture compiles").model();
+    let d = model.description();
+    let plan = OwnedLuPlan::build(d.n(), d.jacobian_pattern);
+    check_model("lepelletier (interpreted)", &model, plan.as_plan());
+}
+
+#[test]
+fn quadratures_are_eliminated_first_and_touch_nothing() {
+    // The audit states' columns are empty: they are pivoted first, and no
+    // update of the elimination writes into the dynamic block from them.
+    let d = nine_speed_audit::DESCRIPTION;
+    let plan = nine_speed_audit::LU_PLAN;
+    let audits: Vec<u32> = d.audit.iter().map(|a| a.state.index() as u32).collect();
+    assert!(!audits.is_empty());
+    // Wherever the planner puts them, their columns below the pivot are
+    // empty: no multiplier, no update of any other row.
+    for &q in &audits {
+        let s = plan.order.iter().position(|&k| k == q).unwrap();
+        assert_eq!(
+            plan.lower_start[s],
+            plan.lower_start[s + 1],
+            "audit state {q} (step {s}) has a column below its pivot"
+        );
+    }
+}
+
+/// A 2-state system whose iteration matrix has a vanishing static pivot
+/// for large steps: x0' = x1, x1' = −x0 − 1e-9·x1 (J = [[0, 1], [−1, −1e-9]],
+/// M = [[s, −1], [1, s + 1e-9]]): for s = 1/(hγ) ≪ 1 the first diagonal
+/// pivot is tiny against the entry below it.
+struct Oscillator {
+    plan: OwnedLuPlan,
+}
+
+impl Oscillator {
+    fn new() -> Self {
+        Oscillator {
+            plan: OwnedLuPlan::build(2, &[(0, 1), (1, 0), (1, 1)]),
+        }
+    }
+}
+
+impl System<2> for Oscillator {
+    fn rhs(&self, _t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
+        *dx = [x[1], -x[0] - 1e-9 * x[1]];
+    }
+    fn jacobian(&self, _t: f64, _x: &[f64; 2], jac: &mut [[f64; 2]; 2]) {
+        *jac = [[0.0, 1.0], [-1.0, -1e-9]];
+    }
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
+        Some(self.plan.as_plan())
+    }
+}
+
+/// The same system without a plan (dense LU only).
+struct DenseOscillator;
+
+impl System<2> for DenseOscillator {
+    fn rhs(&self, _t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
+        *dx = [x[1], -x[0] - 1e-9 * x[1]];
+    }
+    fn jacobian(&self, _t: f64, _x: &[f64; 2], jac: &mut [[f64; 2]; 2]) {
+        *jac = [[0.0, 1.0], [-1.0, -1e-9]];
+    }
+}
+
+#[test]
+fn a_near_singular_static_pivot_is_caught_and_the_dense_lu_takes_over() {
+    let sys = Oscillator::new();
+    let plan = sys.plan.as_plan();
+    let jac = [0.0, 1.0, -1.0, -1e-9];
+    // Small steps: the shift dominates, the static pivots are fine.
+    let mut vals = [0.0; 4];
+    assert_eq!(
+        sparse::factor(&plan, &jac, 1e4, &[1.0; 2], &mut vals),
+        Ok(())
+    );
+    // h = 400 (s = 0.01): pivot 0.01 against 1 below it (τ = 0.01 allows
+    // exactly that); h = 4e6: pivot 1e-6, rejected.
+    let shift = 1e-6;
+    assert!(shift < PIVOT_THRESHOLD);
+    assert!(matches!(
+        sparse::factor(&plan, &jac, shift, &[1.0; 2], &mut vals),
+        Err(PivotRejected(_))
+    ));
+
+    // Through the integrator: fixed steps of 1e6 s (an absurd step that
+    // makes the static pivot 4e-6) are counted as fallbacks, and the
+    // result is the dense LU's bit for bit.
+    let opts = Options::default();
+    let mut with_plan = Integrator::<2>::new(opts).unwrap();
+    let mut dense = Integrator::<2>::new(opts).unwrap();
+    let (mut xa, mut xb) = ([1.0, 0.0], [1.0, 0.0]);
+    for k in 0..3 {
+        let t = k as f64 * 1e6;
+        with_plan.step_fixed(&sys, t, &mut xa, 1e6).unwrap();
+        dense.step_fixed(&DenseOscillator, t, &mut xb, 1e6).unwrap();
+    }
+    assert_eq!(with_plan.stats().sparse_fallbacks, 3);
+    assert_eq!(dense.stats().sparse_fallbacks, 0);
+    assert_eq!(xa.map(f64::to_bits), xb.map(f64::to_bits));
+    // And at a small step the plan is used (no fallback) and agrees with
+    // the dense LU to rounding.
+    let (mut xa, mut xb) = ([1.0, 0.0], [1.0, 0.0]);
+    with_plan.step_fixed(&sys, 0.0, &mut xa, 1e-3).unwrap();
+    dense
+        .step_fixed(&DenseOscillator, 0.0, &mut xb, 1e-3)
+        .unwrap();
+    assert_eq!(with_plan.stats().sparse_fallbacks, 3);
+    for i in 0..2 {
+        assert!((xa[i] - xb[i]).abs() <= 1e-14, "{xa:?} vs {xb:?}");
+    }
+}
+
+#[test]
+fn fallbacks_are_rare_on_a_real_run() {
+    // The full-throttle run (100 s, nine gears, the audit model): the
+    // static pivots carry all but a few factorizations.
+    use orrery::sim::{Scenario, simulate};
+    let scenario = Scenario::built_in("full-throttle").expect("built-in scenario");
+    let model = nine_speed_audit::NineSpeedAudit::new(());
+    let results = simulate(&model, &scenario, &mut |_| {}).expect("the run succeeds");
+    let s = results.stats;
+    eprintln!(
+        "full throttle: {} of {} LU decompositions fell back",
+        s.sparse_fallbacks, s.lu_decomps
+    );
+    assert!(s.lu_decomps > 1000);
+    assert!(s.sparse_fallbacks * 50 <= s.lu_decomps, "{s:?}");
+}
+
+#[test]
+fn the_audit_model_needs_no_more_steps_than_the_base_model_at_tight_tolerance() {
+    // Issue 11: with the dense pivoted LU the eight work quadratures took
+    // early pivots and the audit model needed 80–90× the base model's steps
+    // at rtol 1e-12 (1 s in 4th gear: 73 736 against 900). With the plan
+    // the quadratures are eliminated without touching the dynamic block.
+    use orrery::sim::{Scenario, simulate};
+    let text = r#"
+name = "fourth-gear-tight"
+description = "1 s at full throttle in 4th, rtol = atol = 1e-12"
+duration = 1.0
+sample_interval = 0.01
+throttle = [[0.0, 1.0]]
+
+[solver]
+method = "rodas4"
+rtol = 1e-12
+atol = 1e-12
+
+[initial]
+engaged = ["FC1", "FC3", "FC6"]
+engaged_pressure_bar = 20.0
+vehicle_kmh = 50.0
+
+[pressure]
+FC1 = [[0.0, 20.0]]
+FC3 = [[0.0, 20.0]]
+FC6 = [[0.0, 20.0]]
+"#;
+    let scenario = Scenario::from_toml("fourth-gear-tight.toml", text).expect("valid scenario");
+    let base = simulate(&nine_speed::NineSpeed::new(()), &scenario, &mut |_| {}).expect("base run");
+    let audit = simulate(
+        &nine_speed_audit::NineSpeedAudit::new(()),
+        &scenario,
+        &mut |_| {},
+    )
+    .expect("audit run");
+    let (b, a) = (base.stats, audit.stats);
+    eprintln!(
+        "rtol 1e-12, 1 s in 4th: base {} steps ({} rejected), audit {} ({} rejected)",
+        b.steps, b.rejected, a.steps, a.rejected
+    );
+    assert!(b.steps > 100, "{b:?}");
+    assert!(a.steps * 2 <= b.steps * 3, "audit {a:?} against base {b:?}");
+}
