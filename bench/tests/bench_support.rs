@@ -1,11 +1,16 @@
 //! Correctness of what the nine-speed benchmarks measure (no timing here):
 //! the launch's inputs and initial state, the finite-difference Jacobian
 //! wrapper against the generated Jacobian, and the sparse LU used for the
-//! floor estimate against the dense one. A `[[test]]` target of the root
-//! crate (`cargo test --test bench_support`).
+//! floor estimate against the dense one; with the `bench` feature also the
+//! diffsol wrapper. `cargo test -p orrery-bench` (part of `cargo test
+//! --workspace`, which builds no diffsol); `cargo test -p orrery-bench
+//! --features bench` adds the diffsol checks.
 #![allow(clippy::needless_range_loop, missing_docs)]
 
-#[path = "mod.rs"]
+#[cfg(feature = "bench")]
+#[path = "../benches/support/diffsol_model.rs"]
+mod diffsol_model;
+#[path = "../benches/support/mod.rs"]
 mod support;
 
 use std::rc::Rc;
@@ -235,5 +240,62 @@ fn the_sparse_lu_solves_like_the_dense_one() {
         }
         assert!(sp.multiply_adds() < dense_lu_multiply_adds());
         assert!(sp.nnz_lu >= nine_speed::JACOBIAN_PATTERN.len());
+    }
+}
+
+/// The diffsol problem hands diffsol the generated functions unchanged: its
+/// initial state, its rhs and its dense Jacobian are the system's.
+#[cfg(feature = "bench")]
+mod diffsol_wrapper {
+    use super::*;
+    use crate::diffsol_model::DiffsolModel;
+    use diffsol::{
+        ConstantOp, NalgebraContext, NalgebraMat, NalgebraVec, NonLinearOp, NonLinearOpJacobian,
+        OdeEquations, Vector, VectorCommon,
+    };
+    use diffsol::{Matrix, MatrixCommon};
+
+    fn vector(x: &[f64; N]) -> NalgebraVec<f64> {
+        NalgebraVec::from_slice(x, NalgebraContext::default())
+    }
+
+    #[test]
+    fn the_diffsol_problem_evaluates_the_generated_functions() {
+        let x0 = launch_initial_state();
+        let x = slipping_state();
+        let problem = DiffsolModel::new(launch_model(), x0);
+        let sys = launch_model();
+
+        let mut y = vector(&[f64::NAN; N]);
+        problem.init().call_inplace(0.0, &mut y);
+        assert_eq!(y.inner().as_slice(), &x0[..]);
+
+        let mut expected = [0.0; N];
+        sys.rhs(0.7, &x, &mut expected);
+        problem.rhs().call_inplace(&vector(&x), 0.7, &mut y);
+        assert_eq!(y.inner().as_slice(), &expected[..]);
+
+        let mut jac = [[0.0; N]; N];
+        sys.jacobian(0.7, &x, &mut jac);
+        let mut m = NalgebraMat::<f64>::zeros(N, N, NalgebraContext::default());
+        problem.rhs().jacobian_inplace(&vector(&x), 0.7, &mut m);
+        assert_eq!((m.nrows(), m.ncols()), (N, N));
+        for i in 0..N {
+            for j in 0..N {
+                assert_eq!(m.inner()[(i, j)], jac[i][j], "({i}, {j})");
+            }
+        }
+        // J·v with v = e_j + 2·e_k picks columns j and k.
+        let (j, k) = (nine_speed::state::omega_b2, nine_speed::state::p_FC1);
+        let mut v = [0.0; N];
+        v[j] = 1.0;
+        v[k] = 2.0;
+        problem
+            .rhs()
+            .jac_mul_inplace(&vector(&x), 0.7, &vector(&v), &mut y);
+        for i in 0..N {
+            let e = jac[i][j] + 2.0 * jac[i][k];
+            assert!((y.inner()[i] - e).abs() <= 1e-12 * e.abs(), "row {i}");
+        }
     }
 }

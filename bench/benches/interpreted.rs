@@ -7,15 +7,18 @@
 //!
 //! Both models run through the same adapter (`Through`: the `Model` trait's
 //! slice methods behind `System<N>`), and the generated model also directly
-//! through its own `System` implementation. `cargo bench --bench
-//! interpreted` prints the ratios from criterion's medians; `-- --test`
-//! runs each benchmark once.
+//! through its own `System` implementation. `cargo bench -p orrery-bench
+//! --features bench --bench interpreted` (`cargo bench-interpreted`) prints
+//! the ratios from criterion's medians; `-- --test` runs each benchmark
+//! once.
 #![allow(missing_docs)]
 
+#[path = "support/medians.rs"]
+mod medians;
 mod support;
 
+use medians::{criterion_home, median_ns};
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::SystemTime;
 
 use criterion::Criterion;
@@ -160,34 +163,6 @@ fn benches(c: &mut Criterion) {
     g.finish();
 }
 
-fn median_ns(group: &str, id: &str, since: SystemTime) -> Option<f64> {
-    let path = criterion_home()
-        .join(group)
-        .join(id)
-        .join("new")
-        .join("estimates.json");
-    let meta = std::fs::metadata(&path).ok()?;
-    if meta.modified().ok()? < since {
-        return None; // not measured by this run
-    }
-    let text = std::fs::read_to_string(&path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v["median"]["point_estimate"].as_f64()
-}
-
-/// Criterion's output directory, found as criterion 0.5 finds it.
-fn criterion_home() -> PathBuf {
-    if let Some(h) = std::env::var_os("CRITERION_HOME") {
-        return PathBuf::from(h);
-    }
-    if let Some(t) = std::env::var_os("CARGO_TARGET_DIR") {
-        return PathBuf::from(t).join("criterion");
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("target")
-        .join("criterion")
-}
-
 fn report(since: SystemTime) {
     println!("\ninterpreted / generated on NineSpeedAudit (N = {N}), criterion medians:");
     for group in [
@@ -226,7 +201,10 @@ fn main() {
             b[i]
         );
     }
-    let mut c = Criterion::default().without_plots().configure_from_args();
+    let mut c = Criterion::default()
+        .without_plots()
+        .configure_from_args()
+        .output_directory(&criterion_home());
     benches(&mut c);
     c.final_summary();
     if benchmarking {

@@ -5,19 +5,23 @@
 //! SDIRK solvers on the same generated rhs/jacobian), accuracy against a
 //! Rodas5P reference at rtol 1e-10, and where a step's time goes.
 //!
-//! `cargo bench --bench nine_speed` measures with criterion, then prints
-//! the summary tables of `BENCHMARKS.md` from criterion's medians
-//! (`target/criterion/*/*/new/estimates.json`). `cargo bench --bench
-//! nine_speed -- --test` runs every benchmark once (no timing, no tables).
+//! `cargo bench -p orrery-bench --features bench --bench nine_speed`
+//! (`cargo bench-nine`) measures with criterion, then prints the summary
+//! tables of `BENCHMARKS.md` from criterion's medians
+//! (`target/criterion/*/*/new/estimates.json`); `… --bench nine_speed --
+//! --test` runs every benchmark once (no timing, no tables).
 #![allow(clippy::needless_range_loop, missing_docs)]
 
 #[path = "support/diffsol_model.rs"]
 mod diffsol_model;
+#[path = "support/medians.rs"]
+mod medians;
 mod support;
 
+use medians::{criterion_home, median_ns};
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::rc::Rc;
+use std::sync::OnceLock;
 use std::time::{Duration, SystemTime};
 
 use criterion::Criterion;
@@ -581,35 +585,6 @@ fn sweep_id(solver: Solver, tol: f64) -> String {
 
 // ---------------------------------------------------------------- report
 
-/// Criterion's median (ns) of `group/id` from this process's run, if any.
-fn median_ns(group: &str, id: &str, since: SystemTime) -> Option<f64> {
-    let path = criterion_home()
-        .join(group)
-        .join(id)
-        .join("new")
-        .join("estimates.json");
-    let meta = std::fs::metadata(&path).ok()?;
-    if meta.modified().ok()? < since {
-        return None; // stale: not measured by this run (filtered out)
-    }
-    let text = std::fs::read_to_string(&path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v["median"]["point_estimate"].as_f64()
-}
-
-/// Criterion's output directory, found as criterion 0.5 finds it.
-fn criterion_home() -> PathBuf {
-    if let Some(h) = std::env::var_os("CRITERION_HOME") {
-        return PathBuf::from(h);
-    }
-    if let Some(t) = std::env::var_os("CARGO_TARGET_DIR") {
-        return PathBuf::from(t).join("criterion");
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("target")
-        .join("criterion")
-}
-
 fn fmt_ns(ns: Option<f64>) -> String {
     match ns {
         None => "–".into(),
@@ -673,14 +648,34 @@ fn launch_time(solver: Solver, tol: f64, since: SystemTime) -> Option<f64> {
     }
 }
 
+/// The generated source of `models/nine_speed.gear`, as the root crate's
+/// build script writes it (same options; generated again here, since that
+/// output lies in the root crate's `OUT_DIR`).
+fn generated_nine_speed() -> &'static str {
+    static SRC: OnceLock<String> = OnceLock::new();
+    SRC.get_or_init(|| {
+        let opts = orrery::compiler::CodegenOptions {
+            runtime: "crate::runtime".parse().expect("a valid path"),
+            ..Default::default()
+        };
+        orrery::compiler::generate_file(
+            orrery::models::NINE_SPEED_SOURCE,
+            "models/nine_speed.gear",
+            &opts,
+            true,
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
+    })
+}
+
 /// The number of calls of `math::<name>(` in the body of `fn <func>(` of
-/// the generated `NineSpeed` (the source is the build script's output).
+/// the generated `NineSpeed`.
 fn calls_in_generated(func: &str, name: &str) -> usize {
-    const SRC: &str = include_str!(concat!(env!("OUT_DIR"), "/nine_speed.rs"));
-    let Some(imp) = SRC.find("System<N> for NineSpeed<U>") else {
+    let src = generated_nine_speed();
+    let Some(imp) = src.find("System<N> for NineSpeed<U>") else {
         return 0;
     };
-    let body = &SRC[imp..];
+    let body = &src[imp..];
     let Some(a) = body.find(&format!("fn {func}(")) else {
         return 0;
     };
@@ -1131,7 +1126,10 @@ fn main() {
     let benchmarking = args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--test");
     let fx = Fixture::new();
     // No plots: they cost time, and criterion's plotters backend needs system fonts.
-    let mut c = Criterion::default().without_plots().configure_from_args();
+    let mut c = Criterion::default()
+        .without_plots()
+        .configure_from_args()
+        .output_directory(&criterion_home());
     micro(&mut c, &fx);
     primitives(&mut c, &fx);
     launches(&mut c);

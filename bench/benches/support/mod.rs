@@ -1,5 +1,5 @@
 //! What the nine-speed benchmarks share with their correctness test
-//! (`benches/support_test.rs`): the take-off launch (inputs and the initial
+//! (`bench/tests/bench_support.rs`): the take-off launch (inputs and the initial
 //! state), a finite-difference Jacobian wrapper, a call-counting wrapper, and
 //! a copy of a plain dense LU on `[[f64; N]; N]` to time from outside the
 //! runtime.
