@@ -5,12 +5,14 @@
 //! Rodas4 steps of 20 µs of the exact model. Also one 1 ms step of the
 //! other two methods, for the choice of method.
 //!
-//! `cargo bench -p orrery-firmware --bench step` (criterion; medians in
+//! `cargo bench -p orrery-bench --features bench --bench firmware` (alias `cargo bench-firmware`) (criterion; medians in
 //! `BENCHMARKS.md`).
 #![allow(missing_docs)]
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use orrery_firmware::{Drive, H, Method, N, NineSpeed, take_off_commands, take_off_state};
+use orrery_firmware::{
+    Drive, H, Method, N, NineSpeed, fixed_options, take_off_commands, take_off_state,
+};
 use orrery_runtime::{Integrator, Options};
 use std::hint::black_box;
 
@@ -65,7 +67,11 @@ fn bench(c: &mut Criterion) {
         ("step_1ms_rodas5p", Method::Rodas5P),
         ("step_1ms_ros34pw2", Method::Ros34Pw2),
     ] {
-        let mut integ = Integrator::<N>::new(Options::fixed(method, H)).expect("options");
+        // The firmware's tolerances (per-state atol scales), which the
+        // sparse LU's pivot check weighs the matrix by.
+        let mut opts = fixed_options(&orrery_firmware::nine_speed::STATE_NAMES);
+        opts.method = method;
+        let mut integ = Integrator::<N>::new(opts).expect("options");
         let model = d.model().clone();
         let x0 = *d.state();
         g.bench_function(name, |b| {
