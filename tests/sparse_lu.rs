@@ -3,21 +3,21 @@
 //! partial pivoting written here, independently of the runtime: on random
 //! states of every shipped model (and the Lepelletier fixture), over the
 //! range of step sizes the integrator uses, the solutions agree to 1e-12
-//! relative. A pivot the static order cannot take is caught by the
-//! threshold check, and the integrator then falls back to the dense LU.
+//! relative. A static pivot that would give an inaccurate solve is caught
+//! by the backward-error check, and the integrator then falls back to the
+//! dense LU.
 
 mod common;
 
 use common::{Rng, random_point};
 use orrery::compiler::compile_str;
 use orrery::models::{nine_speed, nine_speed_audit, simpson, simpson_audit};
-use orrery::runtime::model::StateKind;
-use orrery::runtime::sparse::{self, OwnedLuPlan, PIVOT_THRESHOLD, PivotRejected};
+use orrery::runtime::sparse::{self, MAX_BACKWARD_ERROR, OwnedLuPlan, PivotRejected};
 use orrery::runtime::{Integrator, LuPlan, Model, Options, System};
 
 /// Gaussian elimination with partial pivoting on a copy of the dense
-/// row-major `a`; solves a·x = b. The reference the sparse code is checked
-/// against (deliberately not the runtime's own dense LU).
+/// row-major `a`; solves a·x = b (deliberately not the runtime's own dense
+/// LU).
 fn dense_solve(n: usize, a: &[f64], b: &[f64]) -> Vec<f64> {
     let mut a = a.to_vec();
     let mut x = b.to_vec();
@@ -53,6 +53,48 @@ fn dense_solve(n: usize, a: &[f64], b: &[f64]) -> Vec<f64> {
     x
 }
 
+/// The dense reference: [`dense_solve`] and two steps of iterative
+/// refinement. Refinement matters here: on these matrices (rows in units
+/// ten orders of magnitude apart) partial pivoting's row swaps leave
+/// componentwise backward errors up to 1e-4…1 (measured along the
+/// full-throttle run), which refinement removes; the static pivots stay
+/// below 2e-13 without it.
+fn reference_solve(n: usize, a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut x = dense_solve(n, a, b);
+    for _ in 0..2 {
+        let r: Vec<f64> = (0..n)
+            .map(|i| b[i] - (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>())
+            .collect();
+        let dx = dense_solve(n, a, &r);
+        for i in 0..n {
+            x[i] += dx[i];
+        }
+    }
+    x
+}
+
+/// The componentwise forward-error scales (|A⁻¹|·(|A|·|x| + |b|))_i: a
+/// solution with componentwise backward error ω is within ω times this of
+/// the exact one. Where a component is ill-conditioned (an audit
+/// quadrature summing powers that cancel, at h = 0.1 s from a random
+/// state) "agree to 1e-12" is measured against it rather than against
+/// max |x|.
+fn condition_scales(n: usize, a: &[f64], b: &[f64], x: &[f64]) -> Vec<f64> {
+    let g: Vec<f64> = (0..n)
+        .map(|i| b[i].abs() + (0..n).map(|j| (a[i * n + j] * x[j]).abs()).sum::<f64>())
+        .collect();
+    let mut out = vec![0.0; n];
+    for j in 0..n {
+        let mut e = vec![0.0; n];
+        e[j] = 1.0;
+        let col = dense_solve(n, a, &e);
+        for i in 0..n {
+            out[i] += col[i].abs() * g[j];
+        }
+    }
+    out
+}
+
 /// The iteration matrix shift·I − J, dense.
 fn iteration_matrix(n: usize, jac: &[f64], shift: f64) -> Vec<f64> {
     let mut m: Vec<f64> = jac.iter().map(|&j| -j).collect();
@@ -70,24 +112,10 @@ fn check_model(name: &str, model: &impl Model, plan: LuPlan<'_>) -> usize {
     let n = d.n();
     assert!(plan.is_consistent(n), "{name}: inconsistent plan");
     let mut rng = Rng::new(0x5EA7_5EED_u64.wrapping_add(n as u64));
-    let (mut tried, mut rejected, mut rejected_small_h) = (0, 0, 0);
-    // The error weights of the simulator at rtol = atol = 1e-6 (its atol
-    // scale per kind of state).
-    let scale = |k: StateKind| match k {
-        StateKind::GearSetTwist => 1e-3,
-        StateKind::FrictionState => 1e-5,
-        StateKind::Pressure => 1e5,
-        StateKind::ShaftTwist => 1e-1,
-        _ => 1.0,
-    };
+    let (mut tried, mut rejected) = (0, 0);
+    let mut worst = 0.0f64;
     for _ in 0..60 {
         let (x, u, du) = random_point(&mut rng, &d);
-        let inv_w: Vec<f64> = d
-            .states
-            .iter()
-            .zip(&x)
-            .map(|(s, xi)| 1.0 / (1e-6 * scale(s.kind) + 1e-6 * xi.abs()))
-            .collect();
         let mut jac = vec![0.0; n * n];
         model.jacobian(0.3, &x, &u, &du, &mut jac);
         // Rodas4's γ = 0.25 and steps from 1 µs to 0.1 s.
@@ -95,17 +123,26 @@ fn check_model(name: &str, model: &impl Model, plan: LuPlan<'_>) -> usize {
             let shift = 1.0 / (0.25 * h);
             let m = iteration_matrix(n, &jac, shift);
             let b: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-            let reference = dense_solve(n, &m, &b);
+            let reference = reference_solve(n, &m, &b);
             let mut vals = vec![f64::NAN; plan.slots];
             tried += 1;
-            match sparse::factor(&plan, &jac, shift, &inv_w, &mut vals) {
+            match sparse::factor(&plan, &jac, shift, &mut vals) {
                 Ok(()) => {
                     let mut xs = b.clone();
                     sparse::solve(&plan, &vals, &mut xs);
+                    let omega = sparse::backward_error(&plan, &jac, shift, &b, &xs);
+                    worst = worst.max(omega);
+                    if omega.is_nan() || omega > MAX_BACKWARD_ERROR {
+                        // The integrator would fall back here.
+                        rejected += 1;
+                        continue;
+                    }
                     let scale = reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                    let cond = condition_scales(n, &m, &b, &reference);
                     for i in 0..n {
+                        let err = (xs[i] - reference[i]).abs();
                         assert!(
-                            (xs[i] - reference[i]).abs() <= 1e-12 * scale,
+                            err <= 1e-12 * scale || err <= 1e-12 * cond[i],
                             "{name}, h = {h:e}: x[{i}] = {:e} sparse, {:e} dense (scale {scale:e})",
                             xs[i],
                             reference[i]
@@ -115,24 +152,17 @@ fn check_model(name: &str, model: &impl Model, plan: LuPlan<'_>) -> usize {
                 Err(PivotRejected(k)) => {
                     assert!(k < n);
                     rejected += 1;
-                    if h <= 1e-4 {
-                        rejected_small_h += 1;
-                    }
                 }
             }
         }
     }
-    // Random states are far rougher than a trajectory's (random slips,
-    // bristle deflections and pressures at once), and at h = 0.1 s the
-    // shift no longer dominates: there the check hands a good part to the
-    // dense LU. At the step sizes that carry the shifts (h ≤ 1e-4) the
-    // static order must carry nearly all, or the plan is worth nothing.
-    // (On real runs: `fallbacks_are_rare_on_a_real_run`.)
+    // The static pivots must carry the factorizations (else the plan is
+    // worth nothing); those they carry are accurate (asserted above).
+    eprintln!("{name}: {rejected} of {tried} rejected, worst backward error {worst:.1e}");
     assert!(
-        rejected_small_h * 20 <= tried * 3 / 5,
-        "{name}: {rejected_small_h} factorizations at h ≤ 1e-4 rejected"
+        rejected * 20 <= tried,
+        "{name}: {rejected} of {tried} rejected"
     );
-    eprintln!("{name}: {rejected} of {tried} rejected ({rejected_small_h} at h ≤ 1e-4)");
     rejected
 }
 
@@ -212,7 +242,8 @@ fn quadratures_are_eliminated_first_and_touch_nothing() {
 /// A 2-state system whose iteration matrix has a vanishing static pivot
 /// for large steps: x0' = x1, x1' = −x0 − 1e-9·x1 (J = [[0, 1], [−1, −1e-9]],
 /// M = [[s, −1], [1, s + 1e-9]]): for s = 1/(hγ) ≪ 1 the first diagonal
-/// pivot is tiny against the entry below it.
+/// pivot is tiny against the entry below it (M itself is well conditioned:
+/// the dense LU swaps the rows).
 struct Oscillator {
     plan: OwnedLuPlan,
 }
@@ -254,38 +285,39 @@ fn a_near_singular_static_pivot_is_caught_and_the_dense_lu_takes_over() {
     let sys = Oscillator::new();
     let plan = sys.plan.as_plan();
     let jac = [0.0, 1.0, -1.0, -1e-9];
-    // Small steps: the shift dominates, the static pivots are fine.
-    let mut vals = [0.0; 4];
-    assert_eq!(
-        sparse::factor(&plan, &jac, 1e4, &[1.0; 2], &mut vals),
-        Ok(())
-    );
-    // h = 400 (s = 0.01): pivot 0.01 against 1 below it (τ = 0.01 allows
-    // exactly that); h = 4e6: pivot 1e-6, rejected.
-    let shift = 1e-6;
-    assert!(shift < PIVOT_THRESHOLD);
-    assert!(matches!(
-        sparse::factor(&plan, &jac, shift, &[1.0; 2], &mut vals),
-        Err(PivotRejected(_))
-    ));
+    let solve = |shift: f64| {
+        let mut vals = [0.0; 4];
+        sparse::factor(&plan, &jac, shift, &mut vals).expect("non-zero pivots");
+        let b = [1.0, 1.0];
+        let mut x = b;
+        sparse::solve(&plan, &vals, &mut x);
+        sparse::backward_error(&plan, &jac, shift, &b, &x)
+    };
+    // Small steps: the shift dominates, the solve is backward stable.
+    assert!(solve(1e4) < 1e-15);
+    // Huge steps: the first static pivot s = 1/(hγ) is tiny against the 1
+    // below it, the multiplier 1/s swamps the second row, and the solution
+    // is far from exact; the check sees it.
+    assert!(solve(1e-12) > MAX_BACKWARD_ERROR, "{:e}", solve(1e-12));
 
-    // Through the integrator: fixed steps of 1e6 s (an absurd step that
-    // makes the static pivot 4e-6) are counted as fallbacks, and the
-    // result is the dense LU's bit for bit.
+    // Through the integrator: fixed steps of 1e12 s are counted as
+    // fallbacks and give the dense LU's result bit for bit.
     let opts = Options::default();
     let mut with_plan = Integrator::<2>::new(opts).unwrap();
     let mut dense = Integrator::<2>::new(opts).unwrap();
-    let (mut xa, mut xb) = ([1.0, 0.0], [1.0, 0.0]);
+    let (mut xa, mut xb) = ([1.0, 1.0], [1.0, 1.0]);
     for k in 0..3 {
-        let t = k as f64 * 1e6;
-        with_plan.step_fixed(&sys, t, &mut xa, 1e6).unwrap();
-        dense.step_fixed(&DenseOscillator, t, &mut xb, 1e6).unwrap();
+        let t = k as f64 * 1e12;
+        with_plan.step_fixed(&sys, t, &mut xa, 1e12).unwrap();
+        dense
+            .step_fixed(&DenseOscillator, t, &mut xb, 1e12)
+            .unwrap();
     }
     assert_eq!(with_plan.stats().sparse_fallbacks, 3);
     assert_eq!(dense.stats().sparse_fallbacks, 0);
     assert_eq!(xa.map(f64::to_bits), xb.map(f64::to_bits));
-    // And at a small step the plan is used (no fallback) and agrees with
-    // the dense LU to rounding.
+    // At a small step the plan is used (no fallback) and agrees with the
+    // dense LU to rounding.
     let (mut xa, mut xb) = ([1.0, 0.0], [1.0, 0.0]);
     with_plan.step_fixed(&sys, 0.0, &mut xa, 1e-3).unwrap();
     dense

@@ -44,9 +44,12 @@ pub struct Stats {
     pub lu_decomps: usize,
     /// Singular iteration matrices met (each halved h).
     pub singular: usize,
-    /// Factorizations for which the system's static sparse plan
-    /// ([`System::lu_plan`]) rejected a pivot, so the dense pivoted LU
-    /// factored the matrix instead (counted in `lu_decomps` as well).
+    /// Factorizations along the system's static sparse plan
+    /// ([`System::lu_plan`]) that were not accurate enough (a zero pivot,
+    /// or a first solve whose backward error exceeded
+    /// [`MAX_BACKWARD_ERROR`](crate::sparse::MAX_BACKWARD_ERROR)), so the
+    /// dense pivoted LU factored the matrix again (counted once in
+    /// `lu_decomps`).
     pub sparse_fallbacks: usize,
 }
 

@@ -305,14 +305,23 @@ fn fits(p: &LuPlan<'_>, n: usize) -> bool {
         && p.upper_start.len() == n + 1
 }
 
-/// The reciprocals of the error weights 1/(atol_i + rtol_i·|y_i|) into
-/// `out` (the scaling of the sparse pivot check).
+/// The dense pivoted LU of 1/(hγ)·I − J (`fac` = 1/(hγ)) into `lu`.
 #[inline]
-fn inverse_weights<'o>(out: &'o mut [f64], y: &[f64], rtol: &[f64], atol: &[f64]) -> &'o [f64] {
-    for (((o, &yi), &r), &a) in out.iter_mut().zip(y).zip(rtol).zip(atol) {
-        *o = 1.0 / (a + r * abs(yi));
+fn dense_factor<D: Dim>(
+    dim: D,
+    jac: &[f64],
+    fac: f64,
+    lu: &mut [f64],
+    piv: &mut [usize],
+) -> Result<(), Fail> {
+    let n = dim.n();
+    for (l, &j) in lu.iter_mut().zip(jac) {
+        *l = -j;
     }
-    out
+    for i in 0..n {
+        lu[i * n + i] += fac;
+    }
+    lu_factor(dim, lu, piv).map_err(Fail::Singular)
 }
 
 /// Whether a and b are equal up to rounding (relative 64 ulp).
@@ -916,26 +925,18 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         // a plan from the planner or the compiler is consistent), else, or
         // when a static pivot is rejected, the dense pivoted LU.
         let plan = sys.lu_plan().filter(|p| fits(p, n));
-        let plan = match plan {
-            Some(p) => {
-                match sparse::factor(&p, jac, fac, inverse_weights(tmp, y, rtol, atol), lu) {
-                    Ok(()) => Some(p),
-                    Err(_) => {
-                        self.stats.sparse_fallbacks += 1;
-                        None
-                    }
+        let mut plan = match plan {
+            Some(p) => match sparse::factor(&p, jac, fac, lu) {
+                Ok(()) => Some(p),
+                Err(_) => {
+                    self.stats.sparse_fallbacks += 1;
+                    None
                 }
-            }
+            },
             None => None,
         };
         if plan.is_none() {
-            for (l, &j) in lu.iter_mut().zip(jac) {
-                *l = -j;
-            }
-            for i in 0..n {
-                lu[i * n + i] += fac;
-            }
-            lu_factor(self.dim, lu, piv).map_err(Fail::Singular)?;
+            dense_factor(self.dim, jac, fac, lu, piv)?;
         }
         self.stats.lu_decomps += 1;
         for s in 0..ST {
@@ -972,8 +973,22 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                     }
                 }
             }
-            match &plan {
-                Some(p) => sparse::solve(p, lu, rhs),
+            match plan {
+                Some(p) if s == 0 => {
+                    // The first solve with new static-pivot factors is
+                    // checked (`sparse` module docs); `tmp` is free at s = 0.
+                    tmp.copy_from_slice(rhs);
+                    sparse::solve(&p, lu, rhs);
+                    let omega = sparse::backward_error(&p, jac, fac, tmp, rhs);
+                    if omega.is_nan() || omega > sparse::MAX_BACKWARD_ERROR {
+                        self.stats.sparse_fallbacks += 1;
+                        plan = None;
+                        dense_factor(self.dim, jac, fac, lu, piv)?;
+                        rhs.copy_from_slice(tmp);
+                        lu_solve(self.dim, lu, piv, rhs);
+                    }
+                }
+                Some(p) => sparse::solve(&p, lu, rhs),
                 None => lu_solve(self.dim, lu, piv, rhs),
             }
             u[s * n..s * n + n].copy_from_slice(rhs);

@@ -11,25 +11,23 @@
 //! non-zeros, add the shift, eliminate, and two triangular sweeps. No heap,
 //! no panics for any input.
 //!
-//! Pivots are static and on the diagonal, in the planner's order. That is
-//! only safe while each pivot is large against the entries it eliminates,
-//! so [`factor`] checks every pivot against the rule of threshold partial
-//! pivoting: |a_kk| ≥ τ·max_i |a_ik| over the column still to be eliminated
-//! (τ = [`PIVOT_THRESHOLD`]), which bounds every multiplier by 1/τ. A
-//! pivot that fails (or is zero or not finite) makes `factor` return
-//! [`PivotRejected`], and the integrator factors the same matrix with the
-//! dense pivoted LU instead (`crate::linalg`): a poor static pivot costs
-//! time, never accuracy.
-//!
-//! The rule is applied to the matrix in the units the step's error is
-//! measured in: D⁻¹·A·D with D = diag(s), s_i = atol_i + rtol_i·|y_i| the
-//! integrator's error weights. A model's states differ by ten orders of
-//! magnitude in their units (a bristle deflection of 1e-5 rad, a pressure
-//! of 1e6 Pa), so in raw units the column of a bristle state holds entries
-//! of 1e12 against a diagonal of 1e7 and every factorization would be
-//! rejected, although in the weighted norm those pivots are large. The
-//! symmetric scaling leaves the diagonal, the order and the factors'
-//! rounding unchanged; only the check sees it.
+//! Pivots are static and on the diagonal, in the planner's order. Whether
+//! that is accurate for a given matrix cannot be judged by comparing the
+//! sizes of entries: a model's states differ by ten orders of magnitude in
+//! their units (a bristle deflection of 1e-5 rad, a pressure of 1e6 Pa), so
+//! any magnitude rule (threshold pivoting's |a_kk| ≥ τ·max_i |a_ik|) answers
+//! for the units, not for the matrix — measured, it rejected nearly every
+//! factorization of the nine-speed launch at a scalar tolerance, and a
+//! fifth with per-state tolerances, although the static pivots were
+//! accurate. So the check is a posteriori and free of units: after the
+//! first solve with new factors the integrator computes the componentwise
+//! backward error (Oettli–Prager) of that solution,
+//! ω = max_i |b − M·x|_i / (|M|·|x| + |b|)_i ([`backward_error`]), which
+//! does not change when rows or columns are rescaled. A stable
+//! factorization gives ω of a few ulp; if ω exceeds [`MAX_BACKWARD_ERROR`]
+//! (or a pivot is zero or not finite, [`PivotRejected`]) the integrator
+//! factors the same matrix with the dense pivoted LU (`crate::linalg`) and
+//! solves again: a poor static pivot costs time, never accuracy.
 //!
 //! Why diagonal pivots suit this matrix: for small hγ the shift 1/(hγ)
 //! dominates the diagonal; and the energy quadratures of an audited model
@@ -38,14 +36,16 @@
 //! no longer steal pivots from it, as they did in the dense pivoted LU
 //! (issue 11: 80–90× the steps at rtol 1e-12).
 
-use crate::math::{abs, is_finite};
+use crate::math::{abs, is_finite, max};
 
-/// The threshold τ of the static-pivot check: every multiplier is at most
-/// 1/τ in magnitude. 0.01 is the loose end of the values sparse direct
-/// solvers use for threshold pivoting (0.1 is UMFPACK's default); looser
-/// keeps the static order more often, and growth is still bounded per
-/// step. Measured on the shipped models: see `tests/sparse_lu.rs`.
-pub const PIVOT_THRESHOLD: f64 = 1e-3;
+/// The largest componentwise backward error of a solve with the static
+/// pivots that the integrator accepts (see the module docs). Measured on
+/// the nine-speed model along the full-throttle run (`tests/sparse_lu.rs`):
+/// the static pivots give at most 2e-13 up to h = 0.1 s, while the dense
+/// partial-pivoting LU reaches 1e-4…1 on the same matrices — row swaps by
+/// magnitude mix rows of different units. 1e-10 sits well above the first
+/// and far below any tolerance the integrator accepts.
+pub const MAX_BACKWARD_ERROR: f64 = 1e-10;
 
 /// The symbolic LU factorization of an n × n matrix with a given pattern:
 /// its pivot order and the index tape that eliminates along it. Borrowed
@@ -82,8 +82,8 @@ pub struct LuPlan<'a> {
     pub updates: &'a [u32],
 }
 
-/// A static pivot failed the threshold check (or was zero or not finite):
-/// the matrix must be factored with pivoting. Carries the row/column.
+/// A static pivot was zero or not finite: the matrix must be factored with
+/// pivoting. Carries the row/column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PivotRejected(pub usize);
 
@@ -119,6 +119,7 @@ impl LuPlan<'_> {
             updates += nl * nu;
         }
         updates == self.updates.len()
+            && self.entries.windows(2).all(|w| w[0].0 < w[1].0)
             && self
                 .entries
                 .iter()
@@ -132,11 +133,10 @@ impl LuPlan<'_> {
 }
 
 /// Factors 1/(hγ)·I − J into `vals` (at least `plan.slots` long) along the
-/// plan: `jac` is the dense row-major n·n Jacobian, `shift` = 1/(hγ),
-/// `inv_weight` the reciprocals 1/s_i of the error weights the pivot check
-/// scales by (see the module docs; all ones for the raw matrix). On
+/// plan: `jac` is the dense row-major n·n Jacobian, `shift` = 1/(hγ). On
 /// success the diagonal slots hold the reciprocals of the pivots (the
-/// solves multiply). On a rejected pivot `vals` is garbage.
+/// solves multiply). On a rejected pivot `vals` is garbage. Success says
+/// nothing about accuracy: that is [`backward_error`]'s job.
 ///
 /// The plan must be consistent for n ([`LuPlan::is_consistent`]); the
 /// integrator checks that before it uses one.
@@ -145,10 +145,8 @@ pub fn factor(
     plan: &LuPlan<'_>,
     jac: &[f64],
     shift: f64,
-    inv_weight: &[f64],
     vals: &mut [f64],
 ) -> Result<(), PivotRejected> {
-    let inv_weight = &inv_weight[..plan.n];
     let vals = &mut vals[..plan.slots];
     vals.fill(0.0);
     for &(d, s) in plan.entries {
@@ -166,19 +164,7 @@ pub fn factor(
             &plan.upper[plan.upper_start[step] as usize..plan.upper_start[step + 1] as usize];
         let dk_slot = plan.diag[k] as usize;
         let pivot = vals[dk_slot];
-        let mut big = 0.0;
-        for &(i, s) in lower {
-            let v = abs(vals[s as usize]) * inv_weight[i as usize];
-            if v > big {
-                big = v;
-            }
-        }
-        let scaled_pivot = abs(pivot) * inv_weight[k];
-        if !(is_finite(pivot)
-            && pivot != 0.0
-            && is_finite(big)
-            && big * PIVOT_THRESHOLD <= scaled_pivot)
-        {
+        if !(is_finite(pivot) && pivot != 0.0) {
             return Err(PivotRejected(k));
         }
         let inv = 1.0 / pivot;
@@ -225,6 +211,48 @@ pub fn solve(plan: &LuPlan<'_>, vals: &[f64], b: &mut [f64]) {
         b[k] = x * vals[plan.diag[k] as usize];
     }
 }
+
+/// The componentwise backward error ω = max_i |b − M·x|_i / (|M|·|x| + |b|)_i
+/// of a solution x of M·x = b, M = `shift`·I − J, with J's entries read
+/// from `jac` at the plan's pattern: the smallest relative perturbation of
+/// every entry of M and b for which x is exact (Oettli and Prager 1964). It
+/// does not change when rows or columns of M are rescaled, which is why the
+/// integrator judges the static pivots by it. NaN if anything is not
+/// finite. Needs the plan's entries in row-major order (as the planner
+/// writes them; [`LuPlan::is_consistent`] checks it).
+pub fn backward_error(plan: &LuPlan<'_>, jac: &[f64], shift: f64, b: &[f64], x: &[f64]) -> f64 {
+    let n = plan.n;
+    let (b, x) = (&b[..n], &x[..n]);
+    let entries = plan.entries;
+    let mut e = 0;
+    let mut worst = 0.0;
+    for i in 0..n {
+        let diag = shift * x[i];
+        let mut r = diag - b[i];
+        let mut s = abs(diag) + abs(b[i]);
+        let end = (i + 1) * n;
+        while e < entries.len() && (entries[e].0 as usize) < end {
+            let d = entries[e].0 as usize;
+            let v = jac[d] * x[d - i * n];
+            r -= v;
+            s += abs(v);
+            e += 1;
+        }
+        // A floor for rows whose every term has underflowed (a decayed
+        // pressure of 1e-322 Pa), where the ratio of two subnormals means
+        // nothing.
+        let w = abs(r) / max(s, UNDERFLOW_FLOOR);
+        // A NaN is carried through (and stays).
+        if w.is_nan() || w > worst {
+            worst = w;
+        }
+    }
+    worst
+}
+
+/// Row scales below this (f64's smallest normal number over ε, 1e-292) are
+/// treated as this in [`backward_error`].
+const UNDERFLOW_FLOOR: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 #[cfg(feature = "alloc")]
 pub use plan::OwnedLuPlan;
@@ -425,7 +453,7 @@ mod tests {
         let plan = OwnedLuPlan::build(n, &pattern);
         let plan = plan.as_plan();
         let mut vals = vec![0.0; plan.slots];
-        factor(&plan, &jac, 3.0, &[1.0; 4], &mut vals).unwrap();
+        factor(&plan, &jac, 3.0, &mut vals).unwrap();
         let x_true = [1.0, -2.0, 0.5, 4.0];
         let mut b = [0.0; 4];
         for i in 0..n {
@@ -434,7 +462,9 @@ mod tests {
                 b[i] += m * x_true[j];
             }
         }
+        let b0 = b;
         solve(&plan, &vals, &mut b);
+        assert!(backward_error(&plan, &jac, 3.0, &b0, &b) < 1e-15);
         for i in 0..n {
             assert!((b[i] - x_true[i]).abs() < 1e-14, "{b:?}");
         }
@@ -445,17 +475,14 @@ mod tests {
         let plan = OwnedLuPlan::build(1, &[(0, 0)]);
         let mut vals = [0.0];
         assert_eq!(
-            factor(&plan.as_plan(), &[2.0], 2.0, &[1.0], &mut vals),
+            factor(&plan.as_plan(), &[2.0], 2.0, &mut vals),
             Err(PivotRejected(0))
         );
         assert_eq!(
-            factor(&plan.as_plan(), &[f64::NAN], 2.0, &[1.0], &mut vals),
+            factor(&plan.as_plan(), &[f64::NAN], 2.0, &mut vals),
             Err(PivotRejected(0))
         );
-        assert_eq!(
-            factor(&plan.as_plan(), &[1.0], 2.0, &[1.0], &mut vals),
-            Ok(())
-        );
+        assert_eq!(factor(&plan.as_plan(), &[1.0], 2.0, &mut vals), Ok(()));
         assert_eq!(vals[0], 1.0);
     }
 }

@@ -36,8 +36,8 @@ pub trait System<const N: usize> {
     /// The sparse LU plan of the iteration matrix 1/(hγ)·I − J, from the
     /// Jacobian's structural pattern (see [`crate::sparse`]). With one the
     /// integrator factors along it, falling back to the dense pivoted LU
-    /// when a static pivot is too small; without one (the default) it
-    /// always uses the dense LU. Generated models return the plan the
+    /// when the static pivots give an inaccurate solve; without one (the
+    /// default) it always uses the dense LU. Generated models return the plan the
     /// compiler built for them.
     ///
     /// The plan must list every entry the Jacobian can make non-zero: an
