@@ -29,6 +29,7 @@ use diffsol::{
     NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, VectorCommon,
 };
 use orrery::models::nine_speed::{self, N};
+use orrery::runtime::sparse as sparse_lu;
 use orrery::runtime::{Integrator, Method, Options, SampleEvery, System};
 
 use diffsol_model::DiffsolModel;
@@ -50,7 +51,7 @@ const RTOL_REF: f64 = 1e-10;
 /// Interval of the samples the accuracy is measured at (s).
 const SAMPLE_DT: f64 = 0.01;
 /// Tolerances of the work–precision sweep.
-const SWEEP: [f64; 5] = [1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
+const SWEEP: [f64; 6] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
 
 /// Rodas4's γ (the diagonal of the iteration matrix 1/(hγ)·I − J).
 const GAMMA_RODAS4: f64 = 0.25;
@@ -398,6 +399,44 @@ fn micro(c: &mut Criterion, fx: &Fixture) {
             let mut m = black_box(a_perm);
             let r = sparse.factor(&mut m);
             black_box((m, r))
+        })
+    });
+    // The product's factorization: the generated plan (`LU_PLAN`), from the
+    // Jacobian (gather, shift, eliminate), as the integrator calls it.
+    let plan = nine_speed::LU_PLAN;
+    let shift = 1.0 / (H_STEP * GAMMA_RODAS4);
+    let jac_flat = jac.as_flattened().to_vec();
+    g.bench_function("lu_sparse", |b| {
+        let mut vals = vec![0.0; plan.slots];
+        b.iter(|| {
+            let r = sparse_lu::factor(&plan, black_box(&jac_flat), black_box(shift), &mut vals);
+            let _ = black_box((&vals, r));
+        })
+    });
+    let mut vals = vec![0.0; plan.slots];
+    sparse_lu::factor(&plan, &jac_flat, shift, &mut vals).expect("non-zero pivots");
+    g.bench_function("lu_solve_sparse", |b| {
+        let mut rhs = [0.0; N];
+        sys.rhs(t, &x, &mut rhs);
+        b.iter(|| {
+            let mut v = black_box(rhs);
+            sparse_lu::solve(&plan, black_box(&vals), &mut v);
+            black_box(&v);
+        })
+    });
+    g.bench_function("backward_error_check", |b| {
+        let mut rhs = [0.0; N];
+        sys.rhs(t, &x, &mut rhs);
+        let mut v = rhs;
+        sparse_lu::solve(&plan, &vals, &mut v);
+        b.iter(|| {
+            black_box(sparse_lu::backward_error(
+                &plan,
+                black_box(&jac_flat),
+                shift,
+                black_box(&rhs),
+                black_box(&v),
+            ))
         })
     });
     g.bench_function("lu_solve", |b| {
@@ -996,7 +1035,7 @@ fn equal_accuracy(sweep: &[Row]) {
 fn breakdown(fx: &Fixture, since: SystemTime) {
     let m = |id: &str| median_ns("micro", id, since);
     const STAGES: f64 = 6.0; // Rodas4: 6 stages = 6 solves, 5 rhs per attempt
-    let (Some(rhs), Some(jac), Some(dfdt), Some(form), Some(lu), Some(sol)) = (
+    let (Some(rhs), Some(jac), Some(dfdt), Some(_form), Some(lu), Some(sol)) = (
         m("rhs"),
         m("jacobian"),
         m("dfdt"),
@@ -1007,6 +1046,29 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
         return;
     };
     let (lu_sp, sol_sp) = (m("lu_sparse_tape"), m("lu_solve_sparse_tape"));
+    // What the integrator runs now: the generated plan's factorization and
+    // substitutions, and the backward-error check of the first solve.
+    let (Some(lu_gen), Some(sol_gen), Some(check)) = (
+        m("lu_sparse"),
+        m("lu_solve_sparse"),
+        m("backward_error_check"),
+    ) else {
+        return;
+    };
+    println!(
+        "\nThe generated sparse LU: factorization {} (dense {}: {:.1}× faster), one substitution \
+         pair {} (dense {}: {:.1}×), the backward-error check of the first solve {}.",
+        fmt_ns(Some(lu_gen)),
+        fmt_ns(Some(lu)),
+        lu / lu_gen,
+        fmt_ns(Some(sol_gen)),
+        fmt_ns(Some(sol)),
+        sol / sol_gen,
+        fmt_ns(Some(check)),
+    );
+    // One "factorization" call of the integrator: the sparse LU (which
+    // gathers J and adds the shift itself) plus the check.
+    let (form, lu, sol) = (0.0, lu_gen + check, sol_gen);
     let table = |title: &str, total: f64, c: [f64; 6]| {
         println!("\n{title}\n");
         println!("| part | calls | per call | total | share |");
@@ -1015,9 +1077,9 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
             ("rhs", c[0], rhs),
             ("jacobian", c[1], jac),
             ("dfdt", c[2], dfdt),
-            ("form 1/(hγ)·I − J", c[3], form),
-            ("dense LU", c[4], lu),
-            ("dense substitutions", c[5], sol),
+            ("form 1/(hγ)·I − J (inside the sparse LU)", c[3], form),
+            ("sparse LU + backward-error check", c[4], lu),
+            ("sparse substitutions", c[5], sol),
         ];
         let mut sum = 0.0;
         for (name, calls, per) in parts {
@@ -1040,15 +1102,6 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
             "| **total (measured)** | | | **{}** | 100 % |",
             fmt_ns(Some(total))
         );
-        if let (Some(l), Some(s)) = (lu_sp, sol_sp) {
-            let saved = c[4] * (lu - l) + c[5] * (sol - s);
-            println!(
-                "\nWith the sparse factorisation and substitutions of the tape instead (an upper \
-                 bound of generated straight-line code): {} ({:.1}× faster).",
-                fmt_ns(Some(total - saved)),
-                total / (total - saved)
-            );
-        }
     };
     println!("\n### Where the time goes\n");
     if let Some(step) = m("step_rodas4") {
