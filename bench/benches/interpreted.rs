@@ -23,6 +23,7 @@ use std::time::SystemTime;
 
 use criterion::Criterion;
 use orrery::models::nine_speed_audit::{M, N, NineSpeedAudit};
+use orrery::runtime::sparse::OwnedLuPlan;
 use orrery::runtime::{InputSignals, Integrator, Method, Options, System};
 use support::{LAUNCH_END, LaunchInputs, launch_initial_state};
 
@@ -30,11 +31,26 @@ use support::{LAUNCH_END, LaunchInputs, launch_initial_state};
 struct Through<Mo> {
     model: Mo,
     inputs: LaunchInputs,
+    /// The sparse LU plan of the model's Jacobian pattern (as the
+    /// simulator builds it for any model).
+    plan: OwnedLuPlan,
 }
 
 // `Model` is not imported: generated models implement both traits, whose
 // method names would then be ambiguous on them.
 impl<Mo: orrery::runtime::Model> Through<Mo> {
+    fn new(model: Mo) -> Self {
+        let plan = {
+            let d = model.description();
+            OwnedLuPlan::build(d.n(), d.jacobian_pattern)
+        };
+        Through {
+            model,
+            inputs: LaunchInputs,
+            plan,
+        }
+    }
+
     fn signals(&self, t: f64) -> ([f64; M], [f64; M]) {
         let (mut u, mut du) = ([0.0; M], [0.0; M]);
         self.inputs.eval(t, &mut u, &mut du);
@@ -57,6 +73,9 @@ impl<Mo: orrery::runtime::Model> System<N> for Through<Mo> {
     }
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.inputs.next_breakpoint(t)
+    }
+    fn lu_plan(&self) -> Option<orrery::runtime::LuPlan<'_>> {
+        Some(self.plan.as_plan())
     }
 }
 
@@ -93,18 +112,12 @@ fn micro_state() -> [f64; N] {
 fn interpreted() -> Through<orrery::compiler::interpret::InterpretedModel> {
     let compiled = orrery::compiler::compile_str(orrery::models::NINE_SPEED_SOURCE)
         .expect("the shipped model compiles");
-    Through {
-        model: compiled.audited().model(),
-        inputs: LaunchInputs,
-    }
+    Through::new(compiled.audited().model())
 }
 
 fn benches(c: &mut Criterion) {
     let generated = NineSpeedAudit::new(LaunchInputs);
-    let through = Through {
-        model: NineSpeedAudit::new(LaunchInputs),
-        inputs: LaunchInputs,
-    };
+    let through = Through::new(NineSpeedAudit::new(LaunchInputs));
     let interp = interpreted();
     let x = micro_state();
     let t = 0.5;
@@ -151,12 +164,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| launch(&mut NineSpeedAudit::new(LaunchInputs)))
     });
     g.bench_function("generated_via_model", |b| {
-        b.iter(|| {
-            launch(&mut Through {
-                model: NineSpeedAudit::new(LaunchInputs),
-                inputs: LaunchInputs,
-            })
-        })
+        b.iter(|| launch(&mut Through::new(NineSpeedAudit::new(LaunchInputs))))
     });
     let mut sys = interpreted();
     g.bench_function("interpreted", |b| b.iter(|| launch(&mut sys)));

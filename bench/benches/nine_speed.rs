@@ -1035,7 +1035,7 @@ fn equal_accuracy(sweep: &[Row]) {
 fn breakdown(fx: &Fixture, since: SystemTime) {
     let m = |id: &str| median_ns("micro", id, since);
     const STAGES: f64 = 6.0; // Rodas4: 6 stages = 6 solves, 5 rhs per attempt
-    let (Some(rhs), Some(jac), Some(dfdt), Some(_form), Some(lu), Some(sol)) = (
+    let (Some(rhs), Some(jac), Some(dfdt), Some(_), Some(lu), Some(sol)) = (
         m("rhs"),
         m("jacobian"),
         m("dfdt"),
@@ -1068,7 +1068,7 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
     );
     // One "factorization" call of the integrator: the sparse LU (which
     // gathers J and adds the shift itself) plus the check.
-    let (form, lu, sol) = (0.0, lu_gen + check, sol_gen);
+    let (lu_step, sol_step) = (lu_gen + check, sol_gen);
     let table = |title: &str, total: f64, c: [f64; 6]| {
         println!("\n{title}\n");
         println!("| part | calls | per call | total | share |");
@@ -1077,9 +1077,9 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
             ("rhs", c[0], rhs),
             ("jacobian", c[1], jac),
             ("dfdt", c[2], dfdt),
-            ("form 1/(hγ)·I − J (inside the sparse LU)", c[3], form),
-            ("sparse LU + backward-error check", c[4], lu),
-            ("sparse substitutions", c[5], sol),
+            ("form 1/(hγ)·I − J (inside the sparse LU)", c[3], 0.0),
+            ("sparse LU + backward-error check", c[4], lu_step),
+            ("sparse substitutions", c[5], sol_step),
         ];
         let mut sum = 0.0;
         for (name, calls, per) in parts {
@@ -1154,8 +1154,8 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
          state order the sparse LU needs {} multiply-adds (nnz(L+U) = {}); in a minimum-degree \
          order {} multiply-adds with nnz(L+U) = {} (a fill-in of {}), so a substitution costs {} \
          multiply-adds. Measured, interpreting that tape: LU {} vs dense {}, substitution {} vs \
-         dense {}. (Static pivots need the diagonal of 1/(hγ)·I − J to dominate, as it does \
-         here; generated code would keep the dense LU as the fallback.)",
+         dense {}. The generated plan (Markowitz order, `LU_PLAN`): {} slots, {} updates; its \
+         LU {} and substitution pair {}.",
         nine_speed::JACOBIAN_PATTERN.len(),
         100.0 * nine_speed::JACOBIAN_PATTERN.len() as f64 / (N * N) as f64,
         support::dense_lu_multiply_adds(),
@@ -1170,6 +1170,10 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
         fmt_ns(Some(lu)),
         fmt_ns(sol_sp),
         fmt_ns(Some(sol)),
+        nine_speed::LU_PLAN.slots,
+        nine_speed::LU_PLAN.updates.len(),
+        fmt_ns(Some(lu_gen)),
+        fmt_ns(Some(sol_gen)),
     );
 }
 
