@@ -6,3 +6,12 @@
 //! checks what the benchmarks measure (`tests/bench_support.rs`) without
 //! them.
 #![forbid(unsafe_code)]
+
+/// The test fixtures the scale benchmark runs as generated code
+/// (`tests/fixtures/lepelletier.gear`, `tests/fixtures/ten_speed.gear`, each
+/// with its audit variant), compiled by `build.rs`; only with the `bench`
+/// feature.
+#[cfg(feature = "bench")]
+pub mod models {
+    include!(concat!(env!("OUT_DIR"), "/models.rs"));
+}

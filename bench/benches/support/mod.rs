@@ -275,11 +275,16 @@ impl<S: System<N>> System<N> for Counting<S> {
 }
 
 /// Writes the Rosenbrock iteration matrix 1/(hγ)·I − J into `a`, as the
-/// runtime forms it.
-pub fn form_iteration_matrix(jac: &[[f64; N]; N], h: f64, gamma: f64, a: &mut [[f64; N]; N]) {
+/// runtime forms it (any dimension D: the scale benchmark runs every model).
+pub fn form_iteration_matrix<const D: usize>(
+    jac: &[[f64; D]; D],
+    h: f64,
+    gamma: f64,
+    a: &mut [[f64; D]; D],
+) {
     let fac = 1.0 / (h * gamma);
-    for i in 0..N {
-        for j in 0..N {
+    for i in 0..D {
+        for j in 0..D {
             a[i][j] = -jac[i][j];
         }
         a[i][i] += fac;
@@ -287,21 +292,21 @@ pub fn form_iteration_matrix(jac: &[[f64; N]; N], h: f64, gamma: f64, a: &mut [[
 }
 
 /// The Rosenbrock iteration matrix 1/(hγ)·I − J.
-pub fn iteration_matrix(jac: &[[f64; N]; N], h: f64, gamma: f64) -> [[f64; N]; N] {
-    let mut a = [[0.0; N]; N];
+pub fn iteration_matrix<const D: usize>(jac: &[[f64; D]; D], h: f64, gamma: f64) -> [[f64; D]; D] {
+    let mut a = [[0.0; D]; D];
     form_iteration_matrix(jac, h, gamma, &mut a);
     a
 }
 
-/// A straightforward dense LU with partial pivoting on `[[f64; N]; N]`
+/// A straightforward dense LU with partial pivoting on `[[f64; D]; D]`
 /// (row swaps, row-major elimination, zero multipliers skipped): the same
 /// algorithm as the runtime's private `linalg::lu_factor`, copied here so
 /// that its cost can be timed from outside.
-pub fn lu_factor(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> Result<(), usize> {
-    for k in 0..N {
+pub fn lu_factor<const D: usize>(a: &mut [[f64; D]; D], piv: &mut [usize; D]) -> Result<(), usize> {
+    for k in 0..D {
         let mut p = k;
         let mut big = a[k][k].abs();
-        for i in k + 1..N {
+        for i in k + 1..D {
             let v = a[i][k].abs();
             if v > big {
                 big = v;
@@ -322,7 +327,7 @@ pub fn lu_factor(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> Result<(), usiz
             let l = row[k] * inv;
             row[k] = l;
             if l != 0.0 {
-                for j in k + 1..N {
+                for j in k + 1..D {
                     row[j] -= l * row_k[j];
                 }
             }
@@ -332,14 +337,14 @@ pub fn lu_factor(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> Result<(), usiz
 }
 
 /// Solves with the factors of [`lu_factor`], in place.
-pub fn lu_solve(lu: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) {
-    for k in 0..N {
+pub fn lu_solve<const D: usize>(lu: &[[f64; D]; D], piv: &[usize; D], b: &mut [f64; D]) {
+    for k in 0..D {
         let p = piv[k];
         if p != k {
             b.swap(k, p);
         }
     }
-    for i in 1..N {
+    for i in 1..D {
         let row = &lu[i];
         let mut s = b[i];
         for j in 0..i {
@@ -347,10 +352,10 @@ pub fn lu_solve(lu: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) {
         }
         b[i] = s;
     }
-    for i in (0..N).rev() {
+    for i in (0..D).rev() {
         let row = &lu[i];
         let mut s = b[i];
-        for j in i + 1..N {
+        for j in i + 1..D {
             s -= row[j] * b[j];
         }
         b[i] = s / row[i];

@@ -1,0 +1,328 @@
+//! How the cost of a model grows with its number of states N (issue 11):
+//! for every generated model — Simpson, the Lepelletier fixture, the
+//! nine-speed and its audit variant, the ten-speed fixture and its audit
+//! variant — one `rhs`, one `jacobian`, one dense LU of the iteration
+//! matrix 1/(hγ)·I − J, one fixed Rodas4 step (h = 1e-4 s) through
+//! `orrery::runtime::Integrator`, and the code generation of the model
+//! (`orrery_compiler::generate_file`: parse → check → equations → codegen →
+//! prettyplease, what a build script runs; not rustc's time on the result).
+//!
+//! `cargo bench -p orrery-bench --features bench --bench scale` (`cargo
+//! bench-scale`) measures with criterion, then prints the table of
+//! `BENCHMARKS.md` ("Scale") from criterion's medians and the least-squares
+//! exponent of each column against N; `-- --test` runs each benchmark once.
+//!
+//! The state of the micro benchmarks is the same recipe for every model:
+//! from rest, full throttle and the elements of gear `1` commanded to 20 bar,
+//! integrated for 0.5 s (Rodas4, rtol = atol = 1e-6).
+#![allow(clippy::needless_range_loop, missing_docs)]
+
+#[path = "support/medians.rs"]
+mod medians;
+mod support;
+
+use std::hint::black_box;
+use std::time::{Duration, SystemTime};
+
+use criterion::Criterion;
+use medians::{criterion_home, median_ns};
+use orrery::runtime::model::Description;
+use orrery::runtime::{Integrator, Method, Options, System};
+
+/// The step size of the single-step benchmark (s).
+const H_STEP: f64 = 1e-4;
+/// Rodas4's γ (the diagonal of the iteration matrix 1/(hγ)·I − J).
+const GAMMA_RODAS4: f64 = 0.25;
+/// How long the state of the micro benchmarks is integrated from rest (s).
+const T_STATE: f64 = 0.5;
+
+/// One model of the table.
+struct Row {
+    /// Criterion id and table label.
+    id: &'static str,
+    n: usize,
+    nnz: usize,
+    /// Its `.gear` text and whether the audit variant is generated too.
+    source: &'static str,
+    audit: bool,
+}
+
+/// Constant inputs for a model: full throttle, the elements of gear `1`
+/// commanded to 20 bar, everything else 0.
+fn launch_inputs<const M: usize>(d: &Description<'_, &str>) -> [f64; M] {
+    let mut u = [0.0; M];
+    if let Some(e) = &d.engine {
+        u[e.throttle.index()] = 1.0;
+    }
+    let gear = d.gear("1").expect("every model here has a gear `1`");
+    for e in gear.elements.iter() {
+        u[d.shift_elements[e.index()].command.index()] = 20e5;
+    }
+    u
+}
+
+/// The state of the micro benchmarks: from rest, [`T_STATE`] seconds of
+/// `sys` (whose inputs are [`launch_inputs`]).
+fn realistic_state<S: System<N>, const N: usize>(sys: &mut S) -> [f64; N] {
+    let mut x = [0.0; N];
+    let mut integ =
+        Integrator::new(Options::new(Method::Rodas4).with_tol(1e-6, 1e-6)).expect("valid options");
+    integ
+        .integrate(sys, 0.0, &mut x, T_STATE, &mut ())
+        .unwrap_or_else(|e| panic!("the launch from rest integrates: {e}"));
+    x
+}
+
+/// The per-step factorisation, as the runtime does it today: a dense LU with
+/// partial pivoting of the iteration matrix (`support::lu_factor`, a copy of
+/// the runtime's `linalg::lu_factor`). One function so that a sparse
+/// factorisation can replace it here when the integrator gets one.
+fn factor_iteration_matrix<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> bool {
+    support::lu_factor(a, piv).is_ok()
+}
+
+/// Registers rhs, Jacobian, LU and step of one model.
+fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) {
+    let x = realistic_state(&mut sys);
+    let t = T_STATE;
+    let mut jac = [[0.0; N]; N];
+    sys.jacobian(t, &x, &mut jac);
+    let a = support::iteration_matrix(&jac, H_STEP, GAMMA_RODAS4);
+    {
+        let (mut m, mut p) = (a, [0usize; N]);
+        assert!(
+            factor_iteration_matrix(&mut m, &mut p),
+            "{id}: a regular iteration matrix"
+        );
+    }
+    let mut g = c.benchmark_group("scale_rhs");
+    g.warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    g.bench_function(id, |b| {
+        let mut dx = [0.0; N];
+        b.iter(|| {
+            sys.rhs(black_box(t), black_box(&x), &mut dx);
+            black_box(&dx);
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("scale_jacobian");
+    g.warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    g.bench_function(id, |b| {
+        let mut j = [[0.0; N]; N];
+        b.iter(|| {
+            sys.jacobian(black_box(t), black_box(&x), &mut j);
+            black_box(&j);
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("scale_lu");
+    g.warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    g.bench_function(id, |b| {
+        b.iter(|| {
+            let mut m = black_box(a);
+            let mut p = [0usize; N];
+            let ok = factor_iteration_matrix(&mut m, &mut p);
+            black_box((m, p, ok))
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("scale_step");
+    g.warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2));
+    let mut integ = Integrator::new(Options::new(Method::Rodas4)).expect("valid options");
+    g.bench_function(id, |b| {
+        b.iter(|| {
+            let mut xs = black_box(x);
+            let err = integ.step_fixed(&sys, black_box(t), &mut xs, H_STEP);
+            black_box((xs, err))
+        })
+    });
+    g.finish();
+}
+
+/// Registers the code generation of one model (as the root build script
+/// calls it).
+fn compile(c: &mut Criterion, row: &Row) {
+    let opts = orrery::compiler::CodegenOptions {
+        runtime: "crate::runtime".parse().expect("a valid path"),
+        ..Default::default()
+    };
+    let mut g = c.benchmark_group("scale_compile");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    g.bench_function(row.id, |b| {
+        b.iter(|| {
+            let code = orrery::compiler::generate_file(
+                black_box(row.source),
+                "model.gear",
+                &opts,
+                row.audit,
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+            black_box(code.len())
+        })
+    });
+    g.finish();
+}
+
+/// Every model of the table, measured.
+fn rows(c: &mut Criterion) -> Vec<Row> {
+    use orrery::models::{nine_speed, nine_speed_audit, simpson};
+    use orrery_bench::models::{lepelletier, ten_speed, ten_speed_audit};
+    macro_rules! model {
+        ($id:literal, $module:ident, $ty:ident, $source:expr, $audit:expr) => {{
+            let u = launch_inputs::<{ $module::M }>(&$module::DESCRIPTION);
+            micro::<_, { $module::N }>(c, $id, $module::$ty::new(u));
+            Row {
+                id: $id,
+                n: $module::N,
+                nnz: $module::JACOBIAN_NNZ,
+                source: $source,
+                audit: $audit,
+            }
+        }};
+    }
+    let rows = vec![
+        model!(
+            "simpson",
+            simpson,
+            Simpson,
+            orrery::models::SIMPSON_SOURCE,
+            false
+        ),
+        model!(
+            "lepelletier",
+            lepelletier,
+            Lepelletier,
+            orrery_bench::models::LEPELLETIER_SOURCE,
+            false
+        ),
+        model!(
+            "nine_speed",
+            nine_speed,
+            NineSpeed,
+            orrery::models::NINE_SPEED_SOURCE,
+            false
+        ),
+        model!(
+            "nine_speed_audit",
+            nine_speed_audit,
+            NineSpeedAudit,
+            orrery::models::NINE_SPEED_SOURCE,
+            true
+        ),
+        model!(
+            "ten_speed",
+            ten_speed,
+            TenSpeed,
+            orrery_bench::models::TEN_SPEED_SOURCE,
+            false
+        ),
+        model!(
+            "ten_speed_audit",
+            ten_speed_audit,
+            TenSpeedAudit,
+            orrery_bench::models::TEN_SPEED_SOURCE,
+            true
+        ),
+    ];
+    for row in &rows {
+        compile(c, row);
+    }
+    rows
+}
+
+/// Least-squares slope of log(y) over log(N): cost ∝ N^slope.
+fn exponent(points: &[(usize, f64)]) -> Option<f64> {
+    if points.len() < 2 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let (mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0);
+    for &(x, y) in points {
+        let (lx, ly) = ((x as f64).ln(), y.ln());
+        sx += lx;
+        sy += ly;
+        sxx += lx * lx;
+        sxy += lx * ly;
+    }
+    Some((n * sxy - sx * sy) / (n * sxx - sx * sx))
+}
+
+fn report(rows: &[Row], since: SystemTime) {
+    let cell = |v: Option<f64>, scale: f64, digits: usize| {
+        v.map_or("–".to_string(), |v| format!("{:.*}", digits, v / scale))
+    };
+    println!("\n### Scale: cost against the number of states (criterion medians)\n");
+    println!(
+        "| model | N | Jacobian non-zeros | rhs (ns) | jacobian (ns) | dense LU (ns) | Rodas4 step (µs) | code generation (ms) |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    let groups = [
+        ("scale_rhs", 1.0, 0),
+        ("scale_jacobian", 1.0, 0),
+        ("scale_lu", 1.0, 0),
+        ("scale_step", 1e3, 2),
+        ("scale_compile", 1e6, 1),
+    ];
+    let mut columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); groups.len()];
+    for row in rows {
+        let cells: Vec<String> = groups
+            .iter()
+            .zip(&mut columns)
+            .map(|(&(group, scale, digits), col)| {
+                let v = median_ns(group, row.id, since);
+                if let Some(v) = v {
+                    col.push((row.n, v));
+                }
+                cell(v, scale, digits)
+            })
+            .collect();
+        let label = if row.audit {
+            format!("{} ¹", row.id)
+        } else {
+            row.id.to_string()
+        };
+        println!(
+            "| {label} | {} | {} | {} |",
+            row.n,
+            row.nnz,
+            cells.join(" | ")
+        );
+    }
+    println!(
+        "\n¹ Audit variant; its code generation is `generate_file(…, audit = true)` as the build \
+         script calls it, which generates the model and its audit variant."
+    );
+    let nnz: Vec<(usize, f64)> = rows.iter().map(|r| (r.n, r.nnz as f64)).collect();
+    let fmt = |e: Option<f64>| e.map_or("–".to_string(), |e| format!("{e:.2}"));
+    println!(
+        "\nLeast-squares exponents over the models (cost ∝ N^e): Jacobian non-zeros {}, rhs {}, \
+         jacobian {}, dense LU {}, step {}, code generation {}.",
+        fmt(exponent(&nnz)),
+        fmt(exponent(&columns[0])),
+        fmt(exponent(&columns[1])),
+        fmt(exponent(&columns[2])),
+        fmt(exponent(&columns[3])),
+        fmt(exponent(&columns[4])),
+    );
+}
+
+fn main() {
+    let since = SystemTime::now();
+    let args: Vec<String> = std::env::args().collect();
+    let benchmarking = args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--test");
+    let mut c = Criterion::default()
+        .without_plots()
+        .configure_from_args()
+        .output_directory(&criterion_home());
+    let rows = rows(&mut c);
+    c.final_summary();
+    if benchmarking {
+        report(&rows, since);
+    }
+}
