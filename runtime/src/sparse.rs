@@ -189,26 +189,24 @@ pub fn factor(
 pub fn solve(plan: &LuPlan<'_>, vals: &[f64], b: &mut [f64]) {
     let n = plan.n;
     let b = &mut b[..n];
-    for step in 0..n {
-        let k = plan.order[step] as usize;
-        let bk = b[k];
+    let vals = &vals[..plan.slots];
+    let (order, lower, upper) = (plan.order, plan.lower, plan.upper);
+    // Steps zipped with their [start, end) windows: no index checks on the
+    // tape's own arrays in the loops.
+    for (&k, w) in order.iter().zip(plan.lower_start.windows(2)) {
+        let bk = b[k as usize];
         if bk != 0.0 {
-            let lower =
-                &plan.lower[plan.lower_start[step] as usize..plan.lower_start[step + 1] as usize];
-            for &(i, s) in lower {
+            for &(i, s) in &lower[w[0] as usize..w[1] as usize] {
                 b[i as usize] -= vals[s as usize] * bk;
             }
         }
     }
-    for step in (0..n).rev() {
-        let k = plan.order[step] as usize;
-        let upper =
-            &plan.upper[plan.upper_start[step] as usize..plan.upper_start[step + 1] as usize];
-        let mut x = b[k];
-        for &(j, s) in upper {
+    for (&k, w) in order.iter().zip(plan.upper_start.windows(2)).rev() {
+        let mut x = b[k as usize];
+        for &(j, s) in &upper[w[0] as usize..w[1] as usize] {
             x -= vals[s as usize] * b[j as usize];
         }
-        b[k] = x * vals[plan.diag[k] as usize];
+        b[k as usize] = x * vals[plan.diag[k as usize] as usize];
     }
 }
 
