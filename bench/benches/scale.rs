@@ -1,9 +1,11 @@
 //! How the cost of a model grows with its number of states N (issue 11):
 //! for every generated model — Simpson, the Lepelletier fixture, the
 //! nine-speed and its audit variant, the ten-speed fixture and its audit
-//! variant — one `rhs`, one `jacobian`, one dense LU of the iteration
-//! matrix 1/(hγ)·I − J, one fixed Rodas4 step (h = 1e-4 s) through
-//! `orrery::runtime::Integrator`, and the code generation of the model
+//! variant — one `rhs`, one `jacobian`, the factorization of the iteration
+//! matrix 1/(hγ)·I − J both ways (the dense pivoted LU, and the sparse LU
+//! along the model's generated plan that the integrator runs), one fixed
+//! Rodas4 step (h = 1e-4 s) through `orrery::runtime::Integrator`, and the
+//! code generation of the model
 //! (`orrery_compiler::generate_file`: parse → check → equations → codegen →
 //! prettyplease, what a build script runs; not rustc's time on the result).
 //!
@@ -27,7 +29,8 @@ use std::time::{Duration, SystemTime};
 use criterion::Criterion;
 use medians::{criterion_home, median_ns};
 use orrery::runtime::model::Description;
-use orrery::runtime::{Integrator, Method, Options, System};
+use orrery::runtime::sparse;
+use orrery::runtime::{Integrator, LuPlan, Method, Options, System};
 
 /// The step size of the single-step benchmark (s).
 const H_STEP: f64 = 1e-4;
@@ -42,6 +45,8 @@ struct Row {
     id: &'static str,
     n: usize,
     nnz: usize,
+    /// Structural non-zeros of L + U along the generated plan.
+    slots: usize,
     /// Its `.gear` text and whether the audit variant is generated too.
     source: &'static str,
     audit: bool,
@@ -73,12 +78,19 @@ fn realistic_state<S: System<N>, const N: usize>(sys: &mut S) -> [f64; N] {
     x
 }
 
-/// The per-step factorisation, as the runtime does it today: a dense LU with
-/// partial pivoting of the iteration matrix (`support::lu_factor`, a copy of
-/// the runtime's `linalg::lu_factor`). One function so that a sparse
-/// factorisation can replace it here when the integrator gets one.
-fn factor_iteration_matrix<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> bool {
+/// The reference factorization: a dense LU with partial pivoting of the
+/// iteration matrix `a` (`support::lu_factor`, a copy of the runtime's
+/// `linalg::lu_factor`, the integrator's fallback).
+fn factor_dense<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> bool {
     support::lu_factor(a, piv).is_ok()
+}
+
+/// The factorization the integrator runs per step: the sparse LU along the
+/// model's generated plan (`LU_PLAN`), from the dense row-major Jacobian
+/// (gather, shift 1/(hγ), eliminate). Without the backward-error check of
+/// the first solve, which the integrator adds.
+fn factor_iteration_matrix(plan: &LuPlan<'_>, jac: &[f64], shift: f64, vals: &mut [f64]) -> bool {
+    sparse::factor(plan, jac, shift, vals).is_ok()
 }
 
 /// Registers rhs, Jacobian, LU and step of one model.
@@ -91,10 +103,19 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
     {
         let (mut m, mut p) = (a, [0usize; N]);
         assert!(
-            factor_iteration_matrix(&mut m, &mut p),
+            factor_dense(&mut m, &mut p),
             "{id}: a regular iteration matrix"
         );
     }
+    let plan = sys.lu_plan().expect("generated models carry their LU plan");
+    assert!(plan.is_consistent(N), "{id}: a consistent plan");
+    let jac_flat = jac.as_flattened().to_vec();
+    let shift = 1.0 / (H_STEP * GAMMA_RODAS4);
+    let mut vals = vec![0.0; plan.slots];
+    assert!(
+        factor_iteration_matrix(&plan, &jac_flat, shift, &mut vals),
+        "{id}: non-zero static pivots"
+    );
     let mut g = c.benchmark_group("scale_rhs");
     g.warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(1));
@@ -124,8 +145,20 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
         b.iter(|| {
             let mut m = black_box(a);
             let mut p = [0usize; N];
-            let ok = factor_iteration_matrix(&mut m, &mut p);
+            let ok = factor_dense(&mut m, &mut p);
             black_box((m, p, ok))
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("scale_lu_sparse");
+    g.warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    g.bench_function(id, |b| {
+        b.iter(|| {
+            let ok =
+                factor_iteration_matrix(&plan, black_box(&jac_flat), black_box(shift), &mut vals);
+            black_box(vals.first());
+            black_box(ok)
         })
     });
     g.finish();
@@ -181,6 +214,7 @@ fn rows(c: &mut Criterion) -> Vec<Row> {
                 id: $id,
                 n: $module::N,
                 nnz: $module::JACOBIAN_NNZ,
+                slots: $module::LU_PLAN.slots,
                 source: $source,
                 audit: $audit,
             }
@@ -259,22 +293,24 @@ fn report(rows: &[Row], since: SystemTime) {
     };
     println!("\n### Scale: cost against the number of states (criterion medians)\n");
     println!(
-        "| model | N | Jacobian non-zeros | rhs (ns) | jacobian (ns) | dense LU (ns) | Rodas4 step (µs) | code generation (ms) |"
+        "| model | N | Jacobian non-zeros | L+U slots | rhs (ns) | jacobian (ns) | dense LU (ns) | sparse LU (ns) | Rodas4 step (µs) | code generation (ms) |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    // (criterion group, column label, divisor of ns, digits)
     let groups = [
-        ("scale_rhs", 1.0, 0),
-        ("scale_jacobian", 1.0, 0),
-        ("scale_lu", 1.0, 0),
-        ("scale_step", 1e3, 2),
-        ("scale_compile", 1e6, 1),
+        ("scale_rhs", "rhs", 1.0, 0),
+        ("scale_jacobian", "jacobian", 1.0, 0),
+        ("scale_lu", "dense LU", 1.0, 0),
+        ("scale_lu_sparse", "sparse LU", 1.0, 0),
+        ("scale_step", "step", 1e3, 2),
+        ("scale_compile", "code generation", 1e6, 1),
     ];
     let mut columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); groups.len()];
     for row in rows {
         let cells: Vec<String> = groups
             .iter()
             .zip(&mut columns)
-            .map(|(&(group, scale, digits), col)| {
+            .map(|(&(group, _, scale, digits), col)| {
                 let v = median_ns(group, row.id, since);
                 if let Some(v) = v {
                     col.push((row.n, v));
@@ -288,9 +324,10 @@ fn report(rows: &[Row], since: SystemTime) {
             row.id.to_string()
         };
         println!(
-            "| {label} | {} | {} | {} |",
+            "| {label} | {} | {} | {} | {} |",
             row.n,
             row.nnz,
+            row.slots,
             cells.join(" | ")
         );
     }
@@ -298,17 +335,19 @@ fn report(rows: &[Row], since: SystemTime) {
         "\n¹ Audit variant; its code generation is `generate_file(…, audit = true)` as the build \
          script calls it, which generates the model and its audit variant."
     );
-    let nnz: Vec<(usize, f64)> = rows.iter().map(|r| (r.n, r.nnz as f64)).collect();
     let fmt = |e: Option<f64>| e.map_or("–".to_string(), |e| format!("{e:.2}"));
+    let nnz: Vec<(usize, f64)> = rows.iter().map(|r| (r.n, r.nnz as f64)).collect();
+    let slots: Vec<(usize, f64)> = rows.iter().map(|r| (r.n, r.slots as f64)).collect();
+    let mut parts = vec![
+        format!("Jacobian non-zeros {}", fmt(exponent(&nnz))),
+        format!("L+U slots {}", fmt(exponent(&slots))),
+    ];
+    for ((_, label, _, _), col) in groups.iter().zip(&columns) {
+        parts.push(format!("{label} {}", fmt(exponent(col))));
+    }
     println!(
-        "\nLeast-squares exponents over the models (cost ∝ N^e): Jacobian non-zeros {}, rhs {}, \
-         jacobian {}, dense LU {}, step {}, code generation {}.",
-        fmt(exponent(&nnz)),
-        fmt(exponent(&columns[0])),
-        fmt(exponent(&columns[1])),
-        fmt(exponent(&columns[2])),
-        fmt(exponent(&columns[3])),
-        fmt(exponent(&columns[4])),
+        "\nLeast-squares exponents over the models (cost ∝ N^e): {}.",
+        parts.join(", ")
     );
 }
 
