@@ -5,11 +5,13 @@
 //! 120 structural non-zeros of 841) and their pattern is known at compile
 //! time, so everything symbolic about the factorization — the pivot order,
 //! the fill-in, where every update lands — is decided once by
-//! [`LuPlan::build`](crate::sparse::OwnedLuPlan::build) (feature `alloc`; the
+//! [`OwnedLuPlan::build`](crate::sparse::OwnedLuPlan::build) (feature `alloc`; the
 //! compiler calls it and writes the plan into the generated code as a
 //! `static`). What is left for run time is a short index tape: gather J's
 //! non-zeros, add the shift, eliminate, and two triangular sweeps. No heap,
-//! no panics for any input.
+//! no panics for any matrix (a plan from the planner or the compiler is
+//! consistent; a hand-made one can be checked with
+//! [`LuPlan::is_consistent`]).
 //!
 //! Pivots are static and on the diagonal, in the planner's order. Whether
 //! that is accurate for a given matrix cannot be judged by comparing the
@@ -32,16 +34,16 @@
 //! Why diagonal pivots suit this matrix: for small hγ the shift 1/(hγ)
 //! dominates the diagonal; and the energy quadratures of an audited model
 //! (states that nothing reads, whose Jacobian columns are empty) are
-//! eliminated first with no update to the dynamic block, so their rows can
-//! no longer steal pivots from it, as they did in the dense pivoted LU
-//! (issue 11: 80–90× the steps at rtol 1e-12).
+//! eliminated with no update to the dynamic block, so their rows can no
+//! longer take pivots from it, as they did in the dense pivoted LU (issue
+//! 11: 80–90× the steps at rtol 1e-12).
 
 use crate::math::{abs, is_finite, max};
 
 /// The largest componentwise backward error of a solve with the static
-/// pivots that the integrator accepts (see the module docs). Measured on
-/// the nine-speed model along the full-throttle run (`tests/sparse_lu.rs`):
-/// the static pivots give at most 2e-13 up to h = 0.1 s, while the dense
+/// pivots that the integrator accepts (see the module docs). Measured once
+/// on the nine-speed audit model at 13 states of the full-throttle run ×
+/// h = 1e-4…0.1 s: the static pivots give at most 2e-13, while the dense
 /// partial-pivoting LU reaches 1e-4…1 on the same matrices — row swaps by
 /// magnitude mix rows of different units. 1e-10 sits well above the first
 /// and far below any tolerance the integrator accepts.
