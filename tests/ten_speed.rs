@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::Rng;
+use common::{Rng, random_point};
 use orrery::compiler::analysis::kinematics;
 use orrery::compiler::compile_str;
 use orrery::runtime::Model;
@@ -256,19 +256,9 @@ fn the_jacobian_matches_finite_differences_at_random_states() {
     let mut rng = Rng::new(0x7E05_BEED_0011);
     let mut compared = 0usize;
     for sample in 0..12 {
-        let x: Vec<f64> = kinds
-            .iter()
-            .map(|k| match k {
-                StateKind::MemberSpeed => rng.uniform(-200.0, 700.0),
-                StateKind::GearSetTwist => rng.uniform(-5e-3, 5e-3),
-                StateKind::FrictionState => rng.uniform(-4e-5, 4e-5),
-                StateKind::Pressure => rng.uniform(0.0, 22e5),
-                StateKind::ShaftTwist => rng.uniform(-0.2, 0.2),
-                StateKind::WheelSpeed => rng.uniform(0.0, 120.0),
-                StateKind::VehicleSpeed => rng.uniform(0.0, 45.0),
-                StateKind::Energy => rng.uniform(0.0, 1e5),
-            })
-            .collect();
+        // The states from the shared generator (its inputs are not used:
+        // this test holds du/dt = 0 and pressures within 20 bar).
+        let (x, _, _) = random_point(&mut rng, &d);
         let u: Vec<f64> = d
             .inputs
             .iter()
