@@ -10,7 +10,7 @@
 //! No I/O happens here: callers hand in a `&str` or a `proc_macro2::TokenStream`
 //! and get tokens, listings or [`Diagnostics`] back. The `transmission!` macro
 //! (crate `orrery-macros`) and the root build script are thin shims over
-//! [`compile_tokens`], [`compile_str`] and [`generate`].
+//! [`expand_tokens`], [`compile_str`] and [`generate_file`].
 //!
 //! The DSL is documented in the repository README ("The gearbox language").
 
@@ -24,6 +24,7 @@ pub mod equations;
 pub mod interpret;
 pub mod listing;
 pub mod parse;
+pub mod placeholder;
 pub mod regularise;
 pub mod symbolic;
 pub mod topology;
@@ -107,6 +108,22 @@ pub fn compile_str(source: &str) -> Result<Compiled, Diagnostics> {
 pub fn compile_tokens(tokens: proc_macro2::TokenStream) -> Result<Compiled, Diagnostics> {
     let source = tokens.to_string();
     compile_model(parse::parse_tokens(tokens)?, source)
+}
+
+/// The whole expansion of `transmission! { … }`: the generated module, or,
+/// when the declaration has errors, the errors inside a placeholder module
+/// of the same name ([`placeholder`]), so that code using the module adds
+/// no errors of its own after the real ones.
+pub fn expand_tokens(
+    tokens: proc_macro2::TokenStream,
+    opts: &CodegenOptions,
+) -> proc_macro2::TokenStream {
+    let source = tokens.to_string();
+    let (name, parsed) = parse::parse_tokens_named(tokens);
+    match parsed.and_then(|model| compile_model(model, source)) {
+        Ok(compiled) => compiled.generate(opts),
+        Err(diagnostics) => placeholder::expansion(name.as_ref(), &diagnostics, opts),
+    }
 }
 
 /// Compiles `.gear` source into a formatted Rust file (for build scripts):

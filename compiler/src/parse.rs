@@ -115,12 +115,21 @@ pub fn parse_str(src: &str) -> Result<ast::Model, Diagnostics> {
 /// Returns every syntax error found, in source order; names are not resolved
 /// here (that is [`crate::check::check`]).
 pub fn parse_tokens(tokens: TokenStream) -> Result<ast::Model, Diagnostics> {
+    parse_tokens_named(tokens).1
+}
+
+/// [`parse_tokens`], with the model's name from its `model Name;` header
+/// whenever the header parsed, even if other items did not: the
+/// `transmission!` macro names its placeholder module after it
+/// ([`crate::placeholder`]). `None` when no header parsed.
+pub fn parse_tokens_named(tokens: TokenStream) -> (Option<Ident>, Result<ast::Model, Diagnostics>) {
     let first_span = tokens.clone().into_iter().next().map(|t| t.span());
     let mut p = ModelParser::default();
     for item in split_items(tokens) {
         p.item(item);
     }
-    p.finish(first_span.unwrap_or_else(Span::call_site))
+    let name = p.header.as_ref().map(|(_, _, name)| name.clone());
+    (name, p.finish(first_span.unwrap_or_else(Span::call_site)))
 }
 
 // ---------------------------------------------------------------------------

@@ -11,7 +11,10 @@
 //!
 //! expands to a module `two_speed` with the generated model `TwoSpeed`. Every
 //! mistake in the declaration is reported at once, each as a compile error
-//! pointing at the offending tokens.
+//! pointing at the offending tokens; the errors come inside a placeholder
+//! module `two_speed`, so that the code using the module reports nothing
+//! more (see `orrery_compiler::placeholder` for why that works and when
+//! there is no placeholder).
 
 use proc_macro::TokenStream;
 
@@ -25,10 +28,7 @@ pub fn transmission(input: TokenStream) -> TokenStream {
         runtime: quote_path(),
         ..Default::default()
     };
-    match orrery_compiler::compile_tokens(input.into()) {
-        Ok(compiled) => compiled.generate(&opts).into(),
-        Err(diagnostics) => diagnostics.to_compile_errors().into(),
-    }
+    orrery_compiler::expand_tokens(input.into(), &opts).into()
 }
 
 fn quote_path() -> proc_macro2::TokenStream {
