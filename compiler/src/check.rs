@@ -48,11 +48,25 @@ pub const DEFAULT_SHAFT_RATIO: f64 = 1.0;
 /// out-of-range numbers (see the module docs for the defaults filled in),
 /// the input/output/engine/vehicle/shift-matrix rules and the driveline
 /// wiring (every shaft from a member to a wheel, every wheel driven by one
-/// shaft and carried by the vehicle). When the gearbox itself resolves and
-/// every member is connected, the degree-of-freedom errors of
-/// [`crate::analysis::gear_diagnostics`] are appended (an unconnected member
-/// is a free degree of freedom in every gear: one error says it better than
-/// one per gear). Errors come back in source order.
+/// shaft and carried by the vehicle). Errors come back in source order.
+///
+/// # Follow-on errors
+///
+/// A mistake in one item does not hide the checks of the others, and does
+/// not add errors about what depends on it:
+///
+/// - The degree-of-freedom errors of [`crate::analysis::gear_diagnostics`]
+///   are reported for every gear whose count can still be decided: every
+///   gear set resolved (each is a constraint in every gear), no member or
+///   gear set name is declared twice (which of the two a name means, and so
+///   the member count, would be a guess), every member is connected (an
+///   unconnected member is a free degree of freedom in every gear: one error
+///   says it better than one per gear), and the gear's own shift elements
+///   resolved and have unique names. A gear engaging a clutch with an
+///   unknown member is skipped; the other gears are checked.
+/// - "Not connected"/"not driven"/"not an axle" errors are left out for an
+///   item that an unknown name's "did you mean" suggests: the misspelt
+///   reference was meant for it, and its error already names it.
 pub fn check(model: &ast::Model) -> Result<Topology, Diagnostics> {
     let mut cx = Checker::new(model);
     cx.namespace();
@@ -69,7 +83,7 @@ pub fn check(model: &ast::Model) -> Result<Topology, Diagnostics> {
 }
 
 /// The kinds of named items (they share one namespace).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum NameKind {
     Member,
     GearSet,
@@ -111,8 +125,11 @@ struct Checker<'a> {
     frictions: HashMap<String, usize>,
     shifts: HashMap<String, usize>,
     wheels: HashMap<String, usize>,
-    /// Whether every name was declared once (indices are unambiguous).
-    unique: bool,
+    /// Names declared more than once (a reference to one is ambiguous).
+    duplicated: HashSet<String>,
+    /// Items that an unknown name's "did you mean" suggestion names: the
+    /// reference was probably meant for them.
+    suggested: HashSet<(NameKind, String)>,
     /// Whether some member is connected to no element (a free degree of
     /// freedom in every gear, so per-gear DOF errors would only repeat it).
     unconnected_member: bool,
@@ -128,7 +145,8 @@ impl<'a> Checker<'a> {
             frictions: first_indices(model.frictions.iter().map(|f| &f.name)),
             shifts: first_indices(model.shift_elements.iter().map(|s| &s.name)),
             wheels: first_indices(model.wheels.iter().map(|w| &w.name)),
-            unique: true,
+            duplicated: HashSet::new(),
+            suggested: HashSet::new(),
             unconnected_member: false,
         }
     }
@@ -172,7 +190,7 @@ impl<'a> Checker<'a> {
                         first_kind.with_article()
                     ),
                 );
-                self.unique = false;
+                self.duplicated.insert(name);
             } else {
                 self.names.insert(name, (kind, ident.span()));
             }
@@ -205,6 +223,7 @@ impl<'a> Checker<'a> {
                 let mut message = format!("unknown {} `{name}`", kind.noun());
                 if let Some(s) = did_you_mean(&name, table.keys().map(String::as_str)) {
                     message.push_str(&format!("; did you mean `{s}`?"));
+                    self.suggested.insert((kind, s));
                 }
                 message
             }
@@ -268,14 +287,20 @@ impl<'a> Checker<'a> {
 
     // -- the whole model -------------------------------------------------------
 
-    /// Checks every item. Returns the topology when the gearbox resolved
-    /// (members, input, gear sets and shift elements), even if other errors
-    /// were found, so that the degree-of-freedom analysis can run as well.
+    /// Checks every item. Returns the topology as far as it resolved, for
+    /// the degree-of-freedom analysis: all of it when nothing failed (the
+    /// checker's result). After errors it holds only the shift elements that
+    /// resolved with unique names and only the gears whose elements all are
+    /// among them (indices renumbered); without an input member its `input`
+    /// is `members.len()`, an index that the kinematics ignore (they need it
+    /// for speeds and ratios, not for degrees of freedom). Such a topology
+    /// never leaves [`check`]: errors were recorded. `None` when no gear's
+    /// degrees of freedom can be decided: a gear set did not resolve, or a
+    /// member or gear set name is declared twice.
     fn build(&mut self) -> Option<Topology> {
         let m = self.model;
         let members = self.check_members();
         let (input, outputs) = self.roles();
-        self.unused_members();
         let frictions = self.check_frictions();
         let gearsets: Vec<Option<GearSetData>> = m
             .gearsets
@@ -293,13 +318,37 @@ impl<'a> Checker<'a> {
         let shafts = self.check_shafts();
         let vehicle = self.check_vehicles();
         let gears = self.check_gears();
+        // Last: it leaves out what the unknown names above suggest.
+        self.unused_members();
 
         let gearsets: Option<Vec<GearSetData>> = gearsets.into_iter().collect();
-        let shift_elements: Option<Vec<ShiftData>> = shifts.into_iter().collect();
-        let (input, gearsets, shift_elements) = (input?, gearsets?, shift_elements?);
-        if !self.unique {
+        let gearsets = gearsets?;
+        let mut kinematic_names =
+            (m.members.iter().map(|x| &x.name)).chain(m.gearsets.iter().map(|x| &x.name));
+        if kinematic_names.any(|name| self.duplicated.contains(&ident_name(name))) {
             return None;
         }
+        // Shift elements that resolved with a unique name, renumbered; the
+        // gears engaging only those.
+        let mut renumbered = vec![None; shifts.len()];
+        let mut shift_elements = Vec::new();
+        for (i, shift) in shifts.into_iter().enumerate() {
+            if let Some(shift) = shift.filter(|s| !self.duplicated.contains(&s.name)) {
+                renumbered[i] = Some(shift_elements.len());
+                shift_elements.push(shift);
+            }
+        }
+        let gears = gears
+            .into_iter()
+            .filter_map(|gear| {
+                let elements = gear.elements.iter().map(|&e| renumbered[e]);
+                Some(GearData {
+                    elements: elements.collect::<Option<_>>()?,
+                    ..gear
+                })
+            })
+            .collect();
+        let input = input.unwrap_or(members.len());
 
         let mut graph = UnGraph::new_undirected();
         let housing = graph.add_node(Node::Housing);
@@ -393,7 +442,9 @@ impl<'a> Checker<'a> {
         (input, outputs)
     }
 
-    /// Members that no gear set, shift element, engine, load or shaft names.
+    /// Members that no gear set, shift element, engine, load or shaft names
+    /// (the error is left out for a member that an unknown member name's
+    /// suggestion names; it is still a free degree of freedom).
     fn unused_members(&mut self) {
         let m = self.model;
         let mut used: HashSet<String> = HashSet::new();
@@ -415,6 +466,9 @@ impl<'a> Checker<'a> {
             let name = ident_name(&member.name);
             if !used.contains(&name) {
                 self.unconnected_member = true;
+                if self.suggested.contains(&(NameKind::Member, name.clone())) {
+                    continue;
+                }
                 self.error(
                     member.name.span(),
                     format!("member `{name}` is not connected to any element"),
@@ -753,7 +807,11 @@ impl<'a> Checker<'a> {
             }
         }
         for (i, w) in m.wheels.iter().enumerate() {
-            if self.wheels.get(&ident_name(&w.name)) == Some(&i) && !driven_by.contains_key(&i) {
+            let wheel = ident_name(&w.name);
+            if self.wheels.get(&wheel) == Some(&i)
+                && !driven_by.contains_key(&i)
+                && !self.suggested.contains(&(NameKind::Wheel, wheel))
+            {
                 self.error(
                     w.name.span(),
                     format!("wheel `{}` is not driven by any shaft", ident_name(&w.name)),
@@ -826,13 +884,18 @@ impl<'a> Checker<'a> {
                     w.name.span(),
                     format!("wheel `{wheel}` needs a `vehicle` (none is declared)"),
                 ),
-                Some(v) if !carried.contains(&wheel) => self.error(
+                Some(v)
+                    if !carried.contains(&wheel)
+                        && !self.suggested.contains(&(NameKind::Wheel, wheel.clone())) =>
+                {
+                    self.error(
                     w.name.span(),
                     format!(
                         "wheel `{wheel}` is not an axle of vehicle `{}` (its `front` or `rear`)",
                         ident_name(&v.name)
                     ),
-                ),
+                    )
+                }
                 Some(_) => {}
             }
         }
@@ -933,4 +996,231 @@ fn edit_distance(a: &str, b: &str) -> usize {
         }
     }
     row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    //! Follow-on errors: what one mistake leaves checked, and what it keeps
+    //! quiet (see [`check`]).
+
+    use super::*;
+
+    /// A Simpson-type pair of sets (as `tests/ui/gear_dof.rs`) with three
+    /// shift elements; `forward low` and `forward direct` leave one degree
+    /// of freedom, `forward` alone two, `direct` alone two.
+    const SIMPSON: &str = "
+        model Simpson;
+        input member inp { inertia: 0.1 }
+        member ring1 { inertia: 0.02 }
+        member sun { inertia: 0.01 }
+        output member carrier_ring { inertia: 0.05 }
+        member carrier2 { inertia: 0.03 }
+        gearset PG1: simple { sun: sun, carrier: carrier_ring, ring: ring1, teeth: 30 / 72 }
+        gearset PG2: simple { sun: sun, carrier: carrier2, ring: carrier_ring, teeth: 30 / 72 }
+        friction f { curve: [0 => 0.12], sigma0: 2000 }
+        clutch forward from inp to ring1 { friction: f, plates: 4, radius: 0.08, piston: 0.008, spring: 800 }
+        brake low on carrier2 { friction: f, plates: 6, radius: 0.1, piston: 0.01, spring: 1000 }
+        clutch direct from inp to sun { friction: f, plates: 4, radius: 0.08, piston: 0.008, spring: 800 }
+    ";
+
+    /// The messages of checking [`SIMPSON`] with `edits` applied and `gears`
+    /// appended, in source order.
+    fn errors(edits: &[(&str, &str)], gears: &str) -> Vec<String> {
+        let mut source = format!("{SIMPSON}\n{gears}\n");
+        for (from, to) in edits {
+            assert!(source.contains(from), "`{from}` is not in the model");
+            source = source.replacen(from, to, 1);
+        }
+        let model = crate::parse::parse_str(&source).expect("the test model parses");
+        match check(&model) {
+            Ok(_) => Vec::new(),
+            Err(d) => d.errors.into_iter().map(|e| e.message).collect(),
+        }
+    }
+
+    const TWO_DOF: &str = "gear `2` leaves 2 degrees of freedom (expected 1) with forward engaged";
+
+    #[test]
+    fn the_test_model_is_valid_and_gear_two_is_the_mistake() {
+        assert!(errors(&[], "gears { 1: forward low, 3: forward direct }").is_empty());
+        assert_eq!(
+            errors(&[], "gears { 1: forward low, 2: forward }"),
+            [TWO_DOF]
+        );
+    }
+
+    #[test]
+    fn an_unknown_member_in_a_clutch_hides_only_the_gears_engaging_it() {
+        let got = errors(
+            &[("to sun {", "to sunn {")],
+            "gears { 1: forward low, 2: forward, 3: forward direct }",
+        );
+        assert_eq!(got, ["unknown member `sunn`; did you mean `sun`?", TWO_DOF]);
+        // `direct` alone would leave two degrees of freedom with `sun`, but
+        // with the member unknown the count is not decided: no error for it.
+        let got = errors(
+            &[("to sun {", "to sunn {")],
+            "gears { 1: forward low, 2: direct }",
+        );
+        assert_eq!(got, ["unknown member `sunn`; did you mean `sun`?"]);
+    }
+
+    #[test]
+    fn a_clutch_with_both_ends_on_one_member_hides_only_its_gears() {
+        let got = errors(
+            &[("from inp to sun", "from sun to sun")],
+            "gears { 1: forward low, 2: forward, 3: forward direct }",
+        );
+        assert_eq!(
+            got,
+            [
+                "clutch `direct` cannot act: both ends are member `sun`",
+                TWO_DOF
+            ]
+        );
+    }
+
+    #[test]
+    fn an_unknown_friction_hides_only_the_gears_engaging_its_element() {
+        let got = errors(
+            &[(
+                "brake low on carrier2 { friction: f",
+                "brake low on carrier2 { friction: cork",
+            )],
+            "gears { 1: forward low, 2: forward }",
+        );
+        assert_eq!(got, ["unknown friction material `cork`", TWO_DOF]);
+    }
+
+    #[test]
+    fn an_unknown_element_in_one_gear_leaves_the_others_checked() {
+        let got = errors(&[], "gears { 1: forward lo, 2: forward }");
+        assert_eq!(
+            got,
+            ["unknown shift element `lo`; did you mean `low`?", TWO_DOF]
+        );
+    }
+
+    #[test]
+    fn a_duplicate_element_name_hides_the_gears_naming_it() {
+        let got = errors(
+            &[("clutch direct from", "clutch low from")],
+            "gears { 1: forward low, 2: forward }",
+        );
+        assert_eq!(
+            got,
+            [
+                "duplicate name `low` (first declared as a shift element at line 12)",
+                TWO_DOF
+            ]
+        );
+    }
+
+    #[test]
+    fn an_unresolved_gear_set_or_duplicate_member_hides_every_gear() {
+        // Every gear set is a constraint in every gear.
+        let got = errors(&[("ring: ring1", "ring: ring2")], "gears { 2: forward }");
+        assert_eq!(got, ["unknown member `ring2`; did you mean `ring1`?"]);
+        let got = errors(
+            &[("teeth: 30 / 72", "teeth: 0 / 72")],
+            "gears { 2: forward }",
+        );
+        assert_eq!(
+            got,
+            ["sun teeth of gear set `PG1` must be a positive integer (got 0)"]
+        );
+        // Two members named `sun`: which one each reference means, and so
+        // the member count, would be a guess.
+        let got = errors(
+            &[("member carrier2 {", "member sun {")],
+            "gears { 2: forward }",
+        );
+        assert_eq!(
+            got[0],
+            "duplicate name `sun` (first declared as a member at line 5)"
+        );
+        assert!(
+            !got.iter().any(|e| e.contains("degrees of freedom")),
+            "{got:?}"
+        );
+    }
+
+    #[test]
+    fn a_missing_input_member_does_not_hide_the_gears() {
+        let got = errors(
+            &[("input member inp", "member inp")],
+            "gears { 2: forward }",
+        );
+        assert_eq!(got, ["model `Simpson` has no `input member`", TWO_DOF]);
+    }
+
+    #[test]
+    fn a_misspelt_reference_does_not_also_call_its_target_unconnected() {
+        // `sun` is named by both gear sets and the clutch; misspelt in all of
+        // them it is connected to nothing, and the suggestion says so.
+        let got = errors(
+            &[
+                (
+                    "sun: sun, carrier: carrier_ring",
+                    "sun: sunn, carrier: carrier_ring",
+                ),
+                (
+                    "sun: sun, carrier: carrier2",
+                    "sun: sunn, carrier: carrier2",
+                ),
+                ("to sun {", "to sunn {"),
+            ],
+            "gears { 1: forward low }",
+        );
+        let unknown = "unknown member `sunn`; did you mean `sun`?";
+        assert_eq!(got, [unknown, unknown, unknown]);
+        // Without a suggestion the unconnected member is still reported (the
+        // unknown name may or may not have been meant for it).
+        let got = errors(
+            &[
+                (
+                    "sun: sun, carrier: carrier_ring",
+                    "sun: x9, carrier: carrier_ring",
+                ),
+                ("sun: sun, carrier: carrier2", "sun: x9, carrier: carrier2"),
+                ("to sun {", "to x9 {"),
+            ],
+            "gears { 1: forward low }",
+        );
+        assert_eq!(
+            got,
+            [
+                "member `sun` is not connected to any element",
+                "unknown member `x9`",
+                "unknown member `x9`",
+                "unknown member `x9`"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_misspelt_wheel_is_not_also_undriven_or_off_the_axles() {
+        let driveline = "
+            shaft s1 from carrier_ring to front { stiffness: 1e4, damping: 50 }
+            shaft s2 from carrier_ring to rear { stiffness: 1e4, damping: 50 }
+            wheel front { inertia: 3, radius: 0.37, rolling: 0.012, tire: { b: 10, c: 1.9, d: 1, e: 0.97, v_min: 0.5 } }
+            wheel rear { inertia: 3, radius: 0.37, rolling: 0.012, tire: { b: 10, c: 1.9, d: 1, e: 0.97, v_min: 0.5 } }
+            vehicle car { mass: 1500, wheelbase: 2.7, cg_to_front: 1.2, cg_height: 0.5, drag: 0.4, front: front, rear: rear }
+            gears { 1: forward low }
+        ";
+        assert!(errors(&[], driveline).is_empty());
+        let misspelt = |from: &str, to: &str| {
+            let gears = driveline.replacen(from, to, 1);
+            assert_ne!(gears, driveline);
+            errors(&[], &gears)
+        };
+        assert_eq!(
+            misspelt("to rear", "to reer"),
+            ["unknown wheel `reer`; did you mean `rear`?"]
+        );
+        assert_eq!(
+            misspelt("front: front", "front: frnt"),
+            ["unknown wheel `frnt`; did you mean `front`?"]
+        );
+    }
 }

@@ -50,6 +50,16 @@ fn line_of(src: &str, needle: &str) -> usize {
 const EXPECTED: &[(&str, &[(&str, &str)])] = &[
     ("unknown_member.rs", &[("unknown member `b7`", "ring: b7")]),
     (
+        "unknown_member_and_gear_dof.rs",
+        &[
+            ("unknown member `sunn`; did you mean `sun`?", "to sunn"),
+            (
+                "gear `2` leaves 2 degrees of freedom (expected 1) with forward engaged",
+                "gears {",
+            ),
+        ],
+    ),
+    (
         "duplicate_name.rs",
         &[(
             "duplicate name `r` (first declared as a member at line 9)",
