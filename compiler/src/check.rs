@@ -888,13 +888,11 @@ impl<'a> Checker<'a> {
                     if !carried.contains(&wheel)
                         && !self.suggested.contains(&(NameKind::Wheel, wheel.clone())) =>
                 {
-                    self.error(
-                    w.name.span(),
-                    format!(
+                    let message = format!(
                         "wheel `{wheel}` is not an axle of vehicle `{}` (its `front` or `rear`)",
                         ident_name(&v.name)
-                    ),
-                    )
+                    );
+                    self.error(w.name.span(), message);
                 }
                 Some(_) => {}
             }
@@ -1040,12 +1038,21 @@ mod tests {
 
     const TWO_DOF: &str = "gear `2` leaves 2 degrees of freedom (expected 1) with forward engaged";
 
+    /// The gears the tests below expect to be skipped are wrong too: had
+    /// they been checked, these errors would show.
     #[test]
-    fn the_test_model_is_valid_and_gear_two_is_the_mistake() {
+    fn the_test_model_is_valid_and_its_single_element_gears_are_mistakes() {
         assert!(errors(&[], "gears { 1: forward low, 3: forward direct }").is_empty());
         assert_eq!(
-            errors(&[], "gears { 1: forward low, 2: forward }"),
-            [TWO_DOF]
+            errors(
+                &[],
+                "gears { 1: forward low, 2: forward, 3: low, 4: direct }"
+            ),
+            [
+                TWO_DOF,
+                "gear `3` leaves 2 degrees of freedom (expected 1) with low engaged",
+                "gear `4` leaves 2 degrees of freedom (expected 1) with direct engaged",
+            ]
         );
     }
 
@@ -1056,8 +1063,8 @@ mod tests {
             "gears { 1: forward low, 2: forward, 3: forward direct }",
         );
         assert_eq!(got, ["unknown member `sunn`; did you mean `sun`?", TWO_DOF]);
-        // `direct` alone would leave two degrees of freedom with `sun`, but
-        // with the member unknown the count is not decided: no error for it.
+        // `direct` alone leaves two degrees of freedom with `sun`, but with
+        // the member unknown the count is not decided: no error for it.
         let got = errors(
             &[("to sun {", "to sunn {")],
             "gears { 1: forward low, 2: direct }",
@@ -1069,7 +1076,7 @@ mod tests {
     fn a_clutch_with_both_ends_on_one_member_hides_only_its_gears() {
         let got = errors(
             &[("from inp to sun", "from sun to sun")],
-            "gears { 1: forward low, 2: forward, 3: forward direct }",
+            "gears { 1: forward low, 2: forward, 3: forward direct, 4: direct }",
         );
         assert_eq!(
             got,
@@ -1087,7 +1094,7 @@ mod tests {
                 "brake low on carrier2 { friction: f",
                 "brake low on carrier2 { friction: cork",
             )],
-            "gears { 1: forward low, 2: forward }",
+            "gears { 1: forward low, 2: forward, 3: low }",
         );
         assert_eq!(got, ["unknown friction material `cork`", TWO_DOF]);
     }
@@ -1105,7 +1112,7 @@ mod tests {
     fn a_duplicate_element_name_hides_the_gears_naming_it() {
         let got = errors(
             &[("clutch direct from", "clutch low from")],
-            "gears { 1: forward low, 2: forward }",
+            "gears { 1: forward low, 2: forward, 3: low }",
         );
         assert_eq!(
             got,
