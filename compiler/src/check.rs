@@ -70,6 +70,7 @@ pub const DEFAULT_SHAFT_RATIO: f64 = 1.0;
 pub fn check(model: &ast::Model) -> Result<Topology, Diagnostics> {
     let mut cx = Checker::new(model);
     cx.namespace();
+    cx.model_name();
     let topo = cx.build();
     if let (Some(topo), false) = (&topo, cx.unconnected_member) {
         cx.diags.extend(crate::analysis::gear_diagnostics(topo));
@@ -402,6 +403,25 @@ impl<'a> Checker<'a> {
             });
         }
         out
+    }
+
+    /// The model's name must give a Rust identifier for the generated model
+    /// type and its module ([`crate::codegen::module_name`]): `model Type;`
+    /// would generate `mod type`, which does not compile.
+    fn model_name(&mut self) {
+        let name = ident_name(&self.model.name);
+        let module = crate::codegen::module_name(&name);
+        for (what, ident) in [("model type", &name), ("module", &module)] {
+            if syn::parse_str::<Ident>(ident).is_err() {
+                self.error(
+                    self.model.name.span(),
+                    format!(
+                        "model name `{name}` cannot name the generated {what}: `{ident}` is a Rust keyword"
+                    ),
+                );
+                return;
+            }
+        }
     }
 
     /// Exactly one input, at least one output.
@@ -1149,6 +1169,26 @@ mod tests {
         assert!(
             !got.iter().any(|e| e.contains("degrees of freedom")),
             "{got:?}"
+        );
+    }
+
+    #[test]
+    fn a_model_name_that_gives_a_keyword_module_is_an_error() {
+        let got = errors(
+            &[("model Simpson;", "model Type;")],
+            "gears { 1: forward low }",
+        );
+        assert_eq!(
+            got,
+            ["model name `Type` cannot name the generated module: `type` is a Rust keyword"]
+        );
+        let got = errors(
+            &[("model Simpson;", "model r#match;")],
+            "gears { 1: forward low }",
+        );
+        assert_eq!(
+            got,
+            ["model name `match` cannot name the generated model type: `match` is a Rust keyword"]
         );
     }
 

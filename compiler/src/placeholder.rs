@@ -43,7 +43,8 @@
 //! module, and the errors are emitted alone (the user's uses of the module
 //! then do cascade, which is unavoidable: the name is unknown). The same
 //! holds for a name that is a Rust keyword once lower-cased to a module name
-//! (`model Type;` → `type`): it cannot name a module.
+//! (`model Type;` → `type`): it cannot name a module (the checker reports
+//! such a name).
 
 use crate::ast::ident_name;
 use crate::codegen::{CodegenOptions, module_name};
