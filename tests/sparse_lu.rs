@@ -197,6 +197,68 @@ fn generated_plans_agree_with_dense_lu_on_every_shipped_model() {
     eprintln!("rejected factorizations (of 300 each): {r:?}");
 }
 
+/// The compiled form of `plan` (straight-line code) against its tape,
+/// bit for bit, at 40 random points × 3 step sizes of `model`.
+fn check_compiled(name: &str, model: &impl Model, plan: LuPlan<'static>) {
+    assert!(plan.compiled.is_some(), "{name}: a generated plan has code");
+    let d = model.description();
+    let n = d.n();
+    let mut rng = Rng::new(0xC0DE_u64.wrapping_add(n as u64));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for _ in 0..40 {
+        let (x, u, du) = random_point(&mut rng, &d);
+        let mut jac = vec![0.0; n * n];
+        model.jacobian(0.3, &x, &u, &du, &mut jac);
+        for h in [1e-6, 1e-3, 1e-1] {
+            let shift = 1.0 / (0.25 * h);
+            let (mut code, mut tape) = (vec![f64::NAN; plan.slots], vec![f64::NAN; plan.slots]);
+            let a = sparse::factor(&plan, &jac, shift, &mut code);
+            let b = sparse::factor_tape(&plan, &jac, shift, &mut tape);
+            assert_eq!(a, b, "{name}: factor outcome");
+            if a.is_err() {
+                continue;
+            }
+            assert_eq!(bits(&code), bits(&tape), "{name}, h = {h:e}: factors");
+            let rhs: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            let (mut xc, mut xt) = (rhs.clone(), rhs.clone());
+            sparse::solve(&plan, &code, &mut xc);
+            sparse::solve_tape(&plan, &tape, &mut xt);
+            assert_eq!(bits(&xc), bits(&xt), "{name}, h = {h:e}: solve");
+            let wc = sparse::backward_error(&plan, &jac, shift, &rhs, &xc);
+            let wt = sparse::backward_error_tape(&plan, &jac, shift, &rhs, &xt);
+            assert_eq!(
+                wc.to_bits(),
+                wt.to_bits(),
+                "{name}, h = {h:e}: backward error"
+            );
+        }
+    }
+    // Short buffers are refused, not indexed: a rejected pivot, the tape's
+    // solve.
+    let mut short = vec![0.0; plan.slots - 1];
+    assert!(sparse::factor(&plan, &vec![0.0; n * n], 1.0, &mut short).is_err());
+}
+
+#[test]
+fn compiled_plans_are_their_tapes_bit_for_bit() {
+    check_compiled(
+        "nine_speed",
+        &nine_speed::NineSpeed::new(()),
+        nine_speed::LU_PLAN,
+    );
+    check_compiled(
+        "nine_speed_audit",
+        &nine_speed_audit::NineSpeedAudit::new(()),
+        nine_speed_audit::LU_PLAN,
+    );
+    check_compiled("simpson", &simpson::Simpson::new(()), simpson::LU_PLAN);
+    check_compiled(
+        "simpson_audit",
+        &simpson_audit::SimpsonAudit::new(()),
+        simpson_audit::LU_PLAN,
+    );
+}
+
 #[test]
 fn the_run_time_planner_gives_the_generated_plan() {
     // The simulator and the FMU plan interpreted models at run time; the

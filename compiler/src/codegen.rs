@@ -490,6 +490,10 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                 fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) {
                     *array_mut(out) = outputs_at(&self.params, t, array(x), array(u), array(du)).to_array();
                 }
+
+                fn lu_plan(&self) -> Option<#rt::LuPlan<'static>> {
+                    Some(LU_PLAN)
+                }
             }
 
             /// A slice as an array of the length the model needs.
@@ -856,6 +860,7 @@ fn lu_plan_tokens<E>(rt: &TokenStream, n: usize, jacobian: &[(usize, usize, E)])
         list(&plan.updates),
     );
     let (n, slots) = (lit(plan.n), lit(plan.slots));
+    let compiled = lu_compiled_tokens(rt, &plan);
     quote! {
         #rt::LuPlan {
             n: #n,
@@ -868,6 +873,178 @@ fn lu_plan_tokens<E>(rt: &TokenStream, n: usize, jacobian: &[(usize, usize, E)])
             upper_start: #upper_start,
             upper: #upper,
             updates: #updates,
+            compiled: Some(&{ #compiled }),
         }
+    }
+}
+
+/// The plan's tape as straight-line code (`sparse::Compiled` in the
+/// runtime): the same operations in the same order as the runtime's
+/// `factor_tape` and `solve_tape`, every index a literal, in two functions
+/// local to the `LU_PLAN` initialiser. Written here from the plan the
+/// planner built, so the tape and its code cannot disagree.
+fn lu_compiled_tokens(rt: &TokenStream, plan: &orrery_runtime::sparse::OwnedLuPlan) -> TokenStream {
+    let n = plan.n;
+    let nn = lit(n * n);
+    let slots = lit(plan.slots);
+    let u = |x: u32| lit(x as usize);
+
+    // Gather: every slot's initial value, −J at the pattern, +shift on the
+    // diagonal, 0 for fill-in (the tape zeroes, negates, then adds).
+    let mut init: Vec<Option<usize>> = vec![None; plan.slots];
+    for &(d, s) in &plan.entries {
+        init[s as usize] = Some(d as usize);
+    }
+    let mut is_diag = vec![false; plan.slots];
+    for &s in &plan.diag {
+        is_diag[s as usize] = true;
+    }
+    let gather = init
+        .iter()
+        .zip(&is_diag)
+        .enumerate()
+        .map(|(s, (d, &diag))| {
+            let s = lit(s);
+            match (d, diag) {
+                (Some(d), true) => {
+                    let d = lit(*d);
+                    quote!(v[#s] = shift - j[#d];)
+                }
+                (Some(d), false) => {
+                    let d = lit(*d);
+                    quote!(v[#s] = -j[#d];)
+                }
+                (None, true) => quote!(v[#s] = shift;),
+                (None, false) => quote!(v[#s] = 0.0;),
+            }
+        });
+
+    // Elimination, step by step.
+    let mut steps = Vec::with_capacity(n);
+    let mut up = 0usize;
+    for step in 0..n {
+        let k = plan.order[step] as usize;
+        let lower =
+            &plan.lower[plan.lower_start[step] as usize..plan.lower_start[step + 1] as usize];
+        let upper =
+            &plan.upper[plan.upper_start[step] as usize..plan.upper_start[step + 1] as usize];
+        let dk = u(plan.diag[k]);
+        let row = lit(k);
+        let rows = lower.iter().map(|&(_, ls)| {
+            let targets = &plan.updates[up..up + upper.len()];
+            up += upper.len();
+            let ls = u(ls);
+            let updates = upper.iter().zip(targets).map(|(&(_, us), &t)| {
+                let (us, t) = (u(us), u(t));
+                quote!(v[#t] -= l * v[#us];)
+            });
+            quote! {
+                let l = v[#ls] * inv;
+                v[#ls] = l;
+                #(#updates)*
+            }
+        });
+        let rows: Vec<TokenStream> = rows.collect();
+        steps.push(quote! {
+            let p = v[#dk];
+            if !(#rt::math::is_finite(p) && p != 0.0) {
+                return Err(#rt::sparse::PivotRejected(#row));
+            }
+            let inv = 1.0 / p;
+            v[#dk] = inv;
+            #(#rows)*
+        });
+    }
+
+    // Forward substitution with L (unit diagonal), then backward with U.
+    let mut forward = Vec::new();
+    let mut backward = Vec::new();
+    for step in 0..n {
+        let k = plan.order[step] as usize;
+        let lower =
+            &plan.lower[plan.lower_start[step] as usize..plan.lower_start[step + 1] as usize];
+        let kk = lit(k);
+        for &(i, s) in lower {
+            let (i, s) = (u(i), u(s));
+            forward.push(quote!(b[#i] -= v[#s] * b[#kk];));
+        }
+        let upper =
+            &plan.upper[plan.upper_start[step] as usize..plan.upper_start[step + 1] as usize];
+        let terms = upper.iter().map(|&(j, s)| {
+            let (j, s) = (u(j), u(s));
+            quote!(x -= v[#s] * b[#j];)
+        });
+        let dk = u(plan.diag[k]);
+        backward.push(if upper.is_empty() {
+            quote!(b[#kk] *= v[#dk];)
+        } else {
+            quote! {
+                let mut x = b[#kk];
+                #(#terms)*
+                b[#kk] = x * v[#dk];
+            }
+        });
+    }
+    backward.reverse();
+    let nlit = lit(n);
+
+    // Backward error, row by row over the pattern (entries are row-major).
+    let mut rows_be = Vec::with_capacity(n);
+    let mut e = 0usize;
+    for i in 0..n {
+        let mut terms = Vec::new();
+        while e < plan.entries.len() && (plan.entries[e].0 as usize) < (i + 1) * n {
+            let d = plan.entries[e].0 as usize;
+            let (dl, cl) = (lit(d), lit(d - i * n));
+            terms.push(quote! {
+                let p = j[#dl] * x[#cl];
+                r -= p;
+                s += #rt::math::abs(p);
+            });
+            e += 1;
+        }
+        let il = lit(i);
+        rows_be.push(quote! {
+            let d = shift * x[#il];
+            let mut r = d - b[#il];
+            let mut s = #rt::math::abs(d) + #rt::math::abs(b[#il]);
+            #(#terms)*
+            let w = #rt::math::abs(r) / #rt::math::max(s, #rt::sparse::UNDERFLOW_FLOOR);
+            if w.is_nan() || w > worst {
+                worst = w;
+            }
+        });
+    }
+
+    quote! {
+        /// `LU_PLAN`'s factorization as straight-line code.
+        fn factor(jac: &[f64], shift: f64, v: &mut [f64]) -> Result<(), #rt::sparse::PivotRejected> {
+            let (Some(j), Some(v)) = (jac.first_chunk::<#nn>(), v.first_chunk_mut::<#slots>()) else {
+                return Err(#rt::sparse::PivotRejected(0));
+            };
+            #(#gather)*
+            #(#steps)*
+            Ok(())
+        }
+        /// `LU_PLAN`'s triangular solves as straight-line code.
+        fn solve(v: &[f64], b: &mut [f64]) -> bool {
+            let (Some(v), Some(b)) = (v.first_chunk::<#slots>(), b.first_chunk_mut::<#nlit>()) else {
+                return false;
+            };
+            #(#forward)*
+            #(#backward)*
+            true
+        }
+        /// `LU_PLAN`'s backward error as straight-line code.
+        #[allow(unused_mut)]
+        fn backward_error(jac: &[f64], shift: f64, b: &[f64], x: &[f64]) -> Option<f64> {
+            let (Some(j), Some(b), Some(x)) = (jac.first_chunk::<#nn>(), b.first_chunk::<#nlit>(), x.first_chunk::<#nlit>()) else {
+                return None;
+            };
+            let mut worst = 0.0;
+            #(#rows_be)*
+            Some(worst)
+        }
+        #rt::sparse::Compiled { factor, solve, backward_error }
     }
 }
