@@ -876,8 +876,17 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         sys.jacobian(t, x, w.jac);
         self.stats.jac_evals += 1;
         let jac = &w.jac.flat()[..n * n];
-        if let Some(index) = (0..n).position(|i| first_non_finite(&jac[i * n..i * n + n]).is_some())
-        {
+        // With a plan only its pattern can be non-zero (`System::lu_plan`),
+        // so only its entries are checked: 120 of 841 for the paper's model.
+        let bad = match sys.lu_plan().filter(|p| fits(p, n)) {
+            Some(p) => p
+                .entries
+                .iter()
+                .find(|&&(d, _)| jac.get(d as usize).is_some_and(|&v| !is_finite(v)))
+                .map(|&(d, _)| d as usize / n),
+            None => (0..n).position(|i| first_non_finite(&jac[i * n..i * n + n]).is_some()),
+        };
+        if let Some(index) = bad {
             return Err(Error::NonFinite {
                 t,
                 index,
