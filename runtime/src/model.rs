@@ -552,6 +552,15 @@ pub trait Model {
 
     /// Every named output at (t, x, u).
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]);
+
+    /// The compiler's sparse LU plan of the Jacobian pattern, with its
+    /// straight-line code (`crate::sparse::Compiled`), if the model carries
+    /// one: generated models return their `LU_PLAN`. A simulator plans a
+    /// model without one itself from the description's pattern (the same
+    /// planner, so the same tape, interpreted: bit-identical results).
+    fn lu_plan(&self) -> Option<crate::LuPlan<'static>> {
+        None
+    }
 }
 
 #[cfg(test)]

@@ -612,10 +612,38 @@ pub struct Plant<'m, M> {
     n: usize,
     /// One profile per model input, in input order (SI units).
     pub profiles: Vec<Profile>,
-    /// The sparse LU plan of the model's Jacobian pattern (the planner the
-    /// compiler runs for generated code, so compiled and interpreted models
-    /// factor alike).
-    lu_plan: OwnedLuPlan,
+    /// The sparse LU plan of the model's Jacobian pattern: the generated
+    /// one with its straight-line code, or for a model without one the
+    /// planner's (the planner the compiler runs, so compiled and
+    /// interpreted models factor alike).
+    lu_plan: Plan,
+}
+
+/// Where a [`Plant`]'s LU plan comes from.
+enum Plan {
+    /// The model's own (`Model::lu_plan`).
+    Generated(LuPlan<'static>),
+    /// Planned at run time from the description's pattern.
+    Planned(OwnedLuPlan),
+}
+
+impl Plan {
+    fn of<M: Model>(model: &M) -> Plan {
+        match model.lu_plan() {
+            Some(p) => Plan::Generated(p),
+            None => {
+                let d = model.description();
+                Plan::Planned(OwnedLuPlan::build(d.n(), d.jacobian_pattern))
+            }
+        }
+    }
+
+    fn get(&self) -> LuPlan<'_> {
+        match self {
+            Plan::Generated(p) => *p,
+            Plan::Planned(p) => p.as_plan(),
+        }
+    }
 }
 
 impl<M: Model> Plant<'_, M> {
@@ -659,7 +687,7 @@ impl<M: Model> DynSystem for Plant<'_, M> {
     }
 
     fn lu_plan(&self) -> Option<LuPlan<'_>> {
-        Some(self.lu_plan.as_plan())
+        Some(self.lu_plan.get())
     }
 }
 
@@ -1089,7 +1117,7 @@ pub fn simulate<M: Model>(
         model,
         n,
         profiles: resolved.profiles.clone(),
-        lu_plan: OwnedLuPlan::build(n, model.description().jacobian_pattern),
+        lu_plan: Plan::of(model),
     };
     let mut locked = vec![false; info.elements.len()];
     // Elements engaged at the start count as locked from t = 0.
