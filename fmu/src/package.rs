@@ -8,8 +8,11 @@
 //! documentation/listing.txt               the equation listing
 //! ```
 //!
-//! written atomically: to a temporary file next to the target, renamed
-//! over it only when complete, removed on any failure.
+//! built in memory ([`fmu_bytes`]). Writing it is the caller's: `orrery fmu`
+//! writes all or nothing through the command line's output module
+//! (`src/cli/output.rs`: a temporary next to the target under a lock file,
+//! renamed when complete, and a killed export's temporary removed by the
+//! next command writing into that directory).
 
 use crate::structure::Structure;
 use crate::xml::{self, Experiment, Interfaces, escape};
@@ -17,7 +20,7 @@ use orrery_compiler::Compiled;
 use std::collections::BTreeMap;
 use std::fmt;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Why an FMU could not be written.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -206,38 +209,4 @@ pub fn fmu_bytes(e: &Export<'_>) -> Result<Vec<u8>, ExportError> {
             .map_err(|err| ExportError(format!("cannot build the zip: {path}: {err}")))?;
     }
     Ok(zip.finish().map_err(zerr)?.into_inner())
-}
-
-/// Writes `bytes` to `path` atomically (temporary file in the same
-/// directory, then rename); on failure nothing is left behind and an
-/// existing file at `path` is untouched.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if path.is_dir() {
-        return Err(ExportError(format!(
-            "cannot write `{}`: it is a directory",
-            path.display()
-        )));
-    }
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| ExportError(format!("`{}` names no file", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        file_name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|err| {
-        let _ = std::fs::remove_file(&tmp);
-        ExportError(format!("cannot write `{}`: {err}", path.display()))
-    })
 }

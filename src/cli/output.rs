@@ -1,4 +1,5 @@
-//! Output without half-written files.
+//! Output without half-written files, and nothing left behind by a run that
+//! was killed.
 //!
 //! Everything a command writes goes to a temporary name first, next to its
 //! final place (so the rename stays on one file system); only when every file
@@ -6,11 +7,25 @@
 //! command returns early — the temporaries are removed, and so is an output
 //! directory this run created, so nothing is left behind.
 //!
+//! A process that is killed (SIGKILL, power loss) runs no clean-up, so its
+//! temporaries stay. They are recognisable: before it makes any temporary in
+//! a directory, a process creates and locks `.orrery-<pid>.lock` there
+//! ([`Claim`]) and holds the lock until its temporaries are gone; the lock
+//! dies with the process. The next command that writes into the directory
+//! [sweeps](sweep) it first: every temporary of another process
+//! (`.orrery-staging-<pid>`, `.<name>.orrery-tmp-<pid>`) whose lock it can
+//! take — or whose lock file does not exist, as before this scheme — is
+//! removed; one whose lock is held belongs to a run that is still going and
+//! is never touched. (std's advisory `File::try_lock`, `flock` on Linux; no
+//! `unsafe`, no guessing from process ids.)
+//!
 //! * [`stdout`] prints to standard output, treating a closed pipe as done;
-//! * [`write_all_or_nothing`] writes a few single files (`--svg`, `--dot`);
+//! * [`write_all_or_nothing`] writes a few single files (`--svg`, `--dot`,
+//!   `orrery fmu --out`);
 //! * [`Staging`] collects the files of an output directory (`simulate`).
 
 use super::CliError;
+use std::collections::BTreeSet;
 use std::fs;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -27,9 +42,183 @@ pub fn stdout(text: &str) -> Result<(), CliError> {
     }
 }
 
+/// The suffix of a single file's temporary: `.name.orrery-tmp-<pid>`.
+const TMP_MARK: &str = ".orrery-tmp-";
+/// The name of an output directory's staging directory, before the pid.
+const STAGING_PREFIX: &str = ".orrery-staging-";
+/// The lock file of a process in a directory: `.orrery-<pid>.lock`.
+const LOCK_PREFIX: &str = ".orrery-";
+const LOCK_SUFFIX: &str = ".lock";
+
 /// A unique temporary name in `dir` for `name`: `.name.orrery-tmp-<pid>`.
 fn temp_name(dir: &Path, name: &str) -> PathBuf {
-    dir.join(format!(".{name}.orrery-tmp-{}", std::process::id()))
+    dir.join(format!(".{name}{TMP_MARK}{}", std::process::id()))
+}
+
+fn lock_name(pid: u32) -> String {
+    format!("{LOCK_PREFIX}{pid}{LOCK_SUFFIX}")
+}
+
+/// The process that owns the directory entry `name`, if `name` is one of
+/// the temporaries or lock files of this module.
+fn owner_of(name: &str) -> Option<u32> {
+    let digits = |d: &str| {
+        (!d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| d.parse().ok())
+            .flatten()
+    };
+    if let Some(pid) = name.strip_prefix(STAGING_PREFIX) {
+        return digits(pid);
+    }
+    if let Some(pid) = name
+        .strip_prefix(LOCK_PREFIX)
+        .and_then(|r| r.strip_suffix(LOCK_SUFFIX))
+    {
+        return digits(pid);
+    }
+    let (stem, pid) = name.rsplit_once(TMP_MARK)?;
+    (stem.starts_with('.') && stem.len() > 1)
+        .then(|| digits(pid))
+        .flatten()
+}
+
+/// Whether the open file `file` is still the file at `path` (not removed or
+/// replaced since it was opened).
+fn same_file(file: &fs::File, path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (file.metadata(), fs::symlink_metadata(path)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = file;
+        path.is_file()
+    }
+}
+
+/// Removes from `dir` the temporaries of every other process that is no
+/// longer running (see the module docs), with their lock files. Best effort
+/// and silent: what cannot be read or removed is left for the next sweep.
+/// Returns the names removed.
+pub fn sweep(dir: &Path) -> Vec<String> {
+    let me = std::process::id();
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut owned: Vec<(u32, String, bool)> = Vec::new();
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if let Some(pid) = owner_of(&name) {
+            if pid != me {
+                let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+                owned.push((pid, name, is_dir));
+            }
+        }
+    }
+    let owners: BTreeSet<u32> = owned.iter().map(|o| o.0).collect();
+    let mut removed = Vec::new();
+    for pid in owners {
+        let lock_path = dir.join(lock_name(pid));
+        // Held while we remove: a dead owner's lock is free; if there is no
+        // lock file, the owner (which creates it before any temporary and
+        // removes it after the last) is gone.
+        let _held = match fs::File::open(&lock_path) {
+            Ok(f) => match f.try_lock() {
+                Ok(()) if same_file(&f, &lock_path) => Some(f),
+                // Removed (and maybe re-created) under us: look next time.
+                Ok(()) => continue,
+                // Held: the owner is running.
+                Err(_) => continue,
+            },
+            Err(e) if e.kind() == io::ErrorKind::NotFound => None,
+            Err(_) => continue,
+        };
+        let lock = lock_name(pid);
+        for (_, name, is_dir) in owned.iter().filter(|o| o.0 == pid && o.1 != lock) {
+            let path = dir.join(name);
+            let gone = if *is_dir {
+                fs::remove_dir_all(&path)
+            } else {
+                fs::remove_file(&path)
+            };
+            if gone.is_ok() {
+                removed.push(name.clone());
+            }
+        }
+        if owned.iter().any(|o| o.0 == pid && o.1 == lock) && fs::remove_file(&lock_path).is_ok() {
+            removed.push(lock);
+        }
+    }
+    removed
+}
+
+/// This process's claim on its temporaries in one directory: the file
+/// `.orrery-<pid>.lock` there, locked for as long as the claim lives.
+/// Made (after a [`sweep`]) before the first temporary, dropped after the
+/// last is gone; dropping removes the file, then closing it releases the
+/// lock.
+pub struct Claim {
+    path: PathBuf,
+    _file: fs::File,
+}
+
+impl Claim {
+    /// Sweeps `dir` and claims it for this process.
+    pub fn new(dir: &Path) -> io::Result<Claim> {
+        sweep(dir);
+        let path = dir.join(lock_name(std::process::id()));
+        let file = fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(fs::TryLockError::WouldBlock) => {
+                return Err(io::Error::other(format!(
+                    "`{}` is locked by another process",
+                    path.display()
+                )));
+            }
+            Err(fs::TryLockError::Error(e)) => return Err(e),
+        }
+        Ok(Claim { path, _file: file })
+    }
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+/// The directory a path's file lives in (`.` for a bare name).
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// One claim per directory, however the directory is spelled.
+#[derive(Default)]
+struct Claims {
+    held: Vec<(PathBuf, Claim)>,
+}
+
+impl Claims {
+    fn claim(&mut self, dir: &Path) -> io::Result<()> {
+        let key = fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        if !self.held.iter().any(|(k, _)| *k == key) {
+            let claim = Claim::new(dir)?;
+            self.held.push((key, claim));
+        }
+        Ok(())
+    }
 }
 
 /// Temporary files not yet renamed; removed on drop.
@@ -66,7 +255,13 @@ impl Drop for Pending {
 
 /// Writes `(path, contents)` pairs: all to temporaries next to their paths,
 /// then all renamed. If any write fails, none of the files is created.
+///
+/// Each file's directory is [claimed](Claim) first (which sweeps it), so a
+/// killed run's temporaries are removed by the next one.
 pub fn write_all_or_nothing(files: &[(PathBuf, Vec<u8>)]) -> Result<(), CliError> {
+    // Declared before `pending`, so dropped after it: the claims outlive
+    // the temporaries.
+    let mut claims = Claims::default();
     let mut pending = Pending::default();
     for (path, contents) in files {
         let shown = path.display();
@@ -75,17 +270,22 @@ pub fn write_all_or_nothing(files: &[(PathBuf, Vec<u8>)]) -> Result<(), CliError
             .ok_or_else(|| CliError::new(format!("cannot write `{shown}`: not a file name")))?
             .to_string_lossy()
             .into_owned();
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let dir = parent_dir(path);
         if path.is_dir() {
             return Err(CliError::new(format!(
                 "cannot write `{shown}`: it is a directory"
             )));
         }
+        claims
+            .claim(&dir)
+            .map_err(|e| CliError::new(format!("cannot write `{shown}`: {e}")))?;
         let tmp = temp_name(&dir, &name);
-        let written = fs::write(&tmp, contents);
+        // Synced before the rename, so a crash after it cannot leave a
+        // final name on incomplete data.
+        let written = fs::File::create(&tmp).and_then(|mut f| {
+            f.write_all(contents)?;
+            f.sync_all()
+        });
         // Registered first, so that even a partial temporary is removed.
         pending.files.push((tmp, path.clone()));
         written.map_err(|e| CliError::new(format!("cannot write `{shown}`: {e}")))?;
@@ -94,7 +294,8 @@ pub fn write_all_or_nothing(files: &[(PathBuf, Vec<u8>)]) -> Result<(), CliError
 }
 
 /// The files of one output directory, staged in a hidden directory inside
-/// it and moved into place by [`Staging::commit`].
+/// it (`.orrery-staging-<pid>`, under this process's [`Claim`] on the
+/// directory) and moved into place by [`Staging::commit`].
 pub struct Staging {
     /// The output directory.
     out: PathBuf,
@@ -104,6 +305,8 @@ pub struct Staging {
     staged: Vec<PathBuf>,
     /// Directories this run created (deepest last), removed again on failure.
     created: Vec<PathBuf>,
+    /// This process's claim on `out`, taken before `tmp` is made.
+    claim: Option<Claim>,
     /// Set by a successful commit.
     done: bool,
 }
@@ -112,6 +315,8 @@ impl Staging {
     /// Creates `out` (and its parents) if needed and a staging directory in
     /// it, and checks that none of `targets` (file names in `out`) exists as
     /// something other than a regular file. Fails with one clear message.
+    /// Removes the staging directories of killed runs from `out` first
+    /// (see [`sweep`]); a running one's is left alone.
     pub fn new(out: &Path, targets: &[&str]) -> Result<Staging, CliError> {
         let shown = out.display();
         if out.as_os_str().is_empty() {
@@ -129,9 +334,10 @@ impl Staging {
         missing.reverse();
         let mut staging = Staging {
             out: out.to_path_buf(),
-            tmp: out.join(format!(".orrery-staging-{}", std::process::id())),
+            tmp: out.join(format!("{STAGING_PREFIX}{}", std::process::id())),
             staged: Vec::new(),
             created: Vec::new(),
+            claim: None,
             done: false,
         };
         for dir in missing {
@@ -154,9 +360,19 @@ impl Staging {
                 )));
             }
         }
-        fs::create_dir(&staging.tmp).map_err(|e| {
+        let cannot = |e: io::Error| {
             CliError::new(format!("cannot write to output directory `{shown}`: {e}"))
-        })?;
+        };
+        staging.claim = Some(Claim::new(out).map_err(cannot)?);
+        match fs::create_dir(&staging.tmp) {
+            // Ours by name but not made by this process (a killed run's
+            // with the same pid, which the sweep skips): stale.
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                fs::remove_dir_all(&staging.tmp).map_err(cannot)?;
+                fs::create_dir(&staging.tmp).map_err(cannot)?;
+            }
+            other => other.map_err(cannot)?,
+        }
         Ok(staging)
     }
 
@@ -244,9 +460,39 @@ impl Drop for Staging {
             return;
         }
         let _ = fs::remove_dir_all(&self.tmp);
+        // The lock file goes before the directories it may be in.
+        drop(self.claim.take());
         for dir in self.created.iter().rev() {
             // Only if empty: never remove anything that was not ours.
             let _ = fs::remove_dir(dir);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_this_modules_names_have_an_owner() {
+        assert_eq!(owner_of(".orrery-staging-123"), Some(123));
+        assert_eq!(owner_of(".orrery-77.lock"), Some(77));
+        assert_eq!(owner_of(".results.csv.orrery-tmp-9"), Some(9));
+        assert_eq!(owner_of(".x.fmu.orrery-tmp-4194304"), Some(4194304));
+        for other in [
+            ".orrery-staging-",
+            ".orrery-staging-12a",
+            ".orrery-staging-notes",
+            ".orrery-.lock",
+            ".orrery-1.lock.bak",
+            "results.csv.orrery-tmp-5",
+            "..orrery-tmp-5",
+            ".orrery-tmp-5",
+            ".a.orrery-tmp-",
+            ".a.orrery-tmp-99999999999",
+            "results.csv",
+        ] {
+            assert_eq!(owner_of(other), None, "{other}");
         }
     }
 }

@@ -121,7 +121,9 @@ pub fn run(args: &FmuArgs) -> Result<(), CliError> {
     };
     let bytes =
         package::fmu_bytes(&export).map_err(|e| CliError::new(format!("{}: {e}", model.origin)))?;
-    package::write_atomically(&args.out, &bytes).map_err(|e| CliError::new(e.0))?;
+    // All or nothing, and a killed export's temporary is swept by the
+    // next command that writes into the directory (see `cli::output`).
+    crate::cli::output::write_all_or_nothing(&[(args.out.clone(), bytes)])?;
     let d = model.compiled.description();
     crate::cli::output::stdout(&format!(
         "wrote {} (FMI 2.0 {}, model `{}`: {} states, {} inputs, {} outputs, {} parameters)\n",
