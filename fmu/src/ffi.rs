@@ -1106,4 +1106,30 @@ mod tests {
         );
         assert!(c.is_null());
     }
+
+    #[test]
+    fn set_real_refuses_non_finite_and_out_of_range_values() {
+        let c = component();
+        // The value references of Simpson's throttle and first pressure
+        // command (the same layout as the component's).
+        let probe = Instance::new(
+            "p",
+            Kind::CoSimulation,
+            include_str!("../../models/simpson.gear"),
+        )
+        .unwrap();
+        let l = probe.structure().layout;
+        let thr = l.vr(crate::structure::Var::Input(0));
+        let p = l.vr(crate::structure::Var::Input(1));
+        assert_eq!(probe.var_name(crate::structure::Var::Input(0)), "throttle");
+        let set = |vr: u32, v: f64| fmi2SetReal(c, &vr, 1, &v);
+        assert_eq!(set(thr, 0.5), FMI2_OK);
+        assert_eq!(set(thr, f64::NAN), FMI2_ERROR);
+        assert_eq!(set(thr, 2.0), FMI2_ERROR);
+        assert_eq!(set(p, -1.0), FMI2_ERROR);
+        assert_eq!(set(p, 1e5), FMI2_OK);
+        // An error is not fatal: the instance goes on.
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        fmi2FreeInstance(c);
+    }
 }

@@ -12,7 +12,7 @@ use crate::structure::{Known, Structure, Unknown, Var};
 use orrery_compiler::Compiled;
 use orrery_compiler::interpret::InterpretedModel;
 use orrery_compiler::symbolic::{Layout as TapeLayout, Tape};
-use orrery_runtime::model::ParamId;
+use orrery_runtime::model::{InputId, ParamId};
 use orrery_runtime::sparse::OwnedLuPlan;
 use orrery_runtime::{DynIntegrator, DynOptions, DynSystem, LuPlan, Method, Model};
 use std::cell::RefCell;
@@ -468,7 +468,12 @@ impl Instance {
     }
 
     /// `fmi2SetReal`. Nothing is changed unless every reference and value
-    /// is acceptable.
+    /// is acceptable: every value finite, an input within its bound (the
+    /// throttle in [0, 1], a commanded pressure ≥ 0) and a parameter within
+    /// its (an inertia, stiffness, area … > 0, a damping ≥ 0), as
+    /// [`Bound`](orrery_runtime::model::Bound) derives them from the
+    /// model's description. The message names the variable, its value and
+    /// the time.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> FmiResult<()> {
         const F: &str = "fmi2SetReal";
         self.expect(
@@ -486,7 +491,23 @@ impl Instance {
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.var(F, vr)?;
             let name = self.var_name(v);
-            finite(&format!("{F}: `{name}` (value reference {vr})"), value)?;
+            finite(
+                &format!("{F}: `{name}` (value reference {vr}) at t = {}", self.t),
+                value,
+            )?;
+            let d = self.model.description();
+            let bound = match v {
+                Var::Input(k) => Some(d.input_bound(InputId(k as u32))),
+                Var::Param(p) => Some(d.param_bound(ParamId(p as u32))),
+                _ => None,
+            };
+            if let Some(b) = bound.filter(|b| !b.admits(value)) {
+                return Err(FmiError::error(format!(
+                    "{F}: `{name}` (value reference {vr}) = {value} at t = {}: must be {}",
+                    self.t,
+                    b.requirement()
+                )));
+            }
             match v {
                 Var::State(_) if !before_init => {
                     return Err(FmiError::error(format!(
@@ -844,6 +865,18 @@ impl Instance {
         if let Some(h0) = self.h_next {
             opts = opts.with_h0(h0.min(h));
         }
+        // The inputs follow their rates over the step: each must stay
+        // finite up to its end (a huge rate overflows).
+        for (k, (u, du)) in self.u.iter().zip(&self.du).enumerate() {
+            let end = u + du * h;
+            if !end.is_finite() {
+                return Err(FmiError::error(format!(
+                    "{F}: input `{}` would be {end} at t = {} (value {u}, rate {du} over {h} s)",
+                    self.var_name(Var::Input(k)),
+                    tc + h
+                )));
+            }
+        }
         let mut integ = DynIntegrator::new(opts)
             .map_err(|e| FmiError::error(format!("{F}: integrator options: {e}")))?;
         let sys = Driven {
@@ -942,5 +975,103 @@ impl Instance {
             self.apply_param(p, v);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SIMPSON: &str = include_str!("../../models/simpson.gear");
+
+    fn instance(kind: Kind) -> Instance {
+        Instance::new("t", kind, SIMPSON).expect("the Simpson declaration compiles")
+    }
+
+    fn vr_of(inst: &Instance, name: &str) -> u32 {
+        let l = inst.structure().layout;
+        (0..l.len() as u32)
+            .find(|&vr| inst.var_name(l.var(vr).unwrap()) == name)
+            .unwrap_or_else(|| panic!("no variable `{name}`"))
+    }
+
+    fn get(inst: &mut Instance, vr: u32) -> f64 {
+        let mut v = [0.0];
+        inst.get_real(&[vr], &mut v).unwrap();
+        v[0]
+    }
+
+    /// Expects an fmi2Error whose message has every needle.
+    fn refused(r: FmiResult<()>, needles: &[&str]) {
+        let e = r.expect_err("the call is refused");
+        assert_eq!(e.status, Status::Error, "{e}");
+        for n in needles {
+            assert!(e.message.contains(n), "`{n}` not in: {e}");
+        }
+    }
+
+    #[test]
+    fn inputs_outside_their_bounds_are_refused_by_name() {
+        let mut inst = instance(Kind::ModelExchange);
+        let thr = vr_of(&inst, "throttle");
+        let p = vr_of(&inst, "p_cmd_C1");
+        inst.set_real(&[thr, p], &[0.5, 2e5]).unwrap();
+        refused(
+            inst.set_real(&[thr], &[f64::NAN]),
+            &["fmi2SetReal", "`throttle`", "not a finite", "t = 0"],
+        );
+        refused(
+            inst.set_real(&[thr], &[1.5]),
+            &["`throttle`", "= 1.5", "in [0, 1]"],
+        );
+        refused(
+            inst.set_real(&[p], &[-1e5]),
+            &["`p_cmd_C1`", "= -100000", "t = 0", ">= 0"],
+        );
+        // Nothing is changed by a refused call, not even its valid values.
+        refused(inst.set_real(&[thr, p], &[0.25, -1.0]), &["`p_cmd_C1`"]);
+        assert_eq!(get(&mut inst, thr), 0.5);
+        assert_eq!(get(&mut inst, p), 2e5);
+    }
+
+    #[test]
+    fn parameters_outside_their_bounds_are_refused_by_name() {
+        let mut inst = instance(Kind::CoSimulation);
+        let d = inst.model.description();
+        let inertia = d.params[d.members[0].inertia.index()].name.clone();
+        let damping = d.params[d.gear_sets[0].damping.index()].name.clone();
+        let j = vr_of(&inst, &inertia);
+        let c = vr_of(&inst, &damping);
+        let j0 = get(&mut inst, j);
+        for bad in [0.0, -0.05, f64::NAN, f64::INFINITY] {
+            refused(inst.set_real(&[j], &[bad]), &[&format!("`{inertia}`")]);
+        }
+        refused(inst.set_real(&[j], &[0.0]), &["> 0"]);
+        refused(
+            inst.set_real(&[c], &[-1.0]),
+            &[&format!("`{damping}`"), ">= 0"],
+        );
+        assert_eq!(get(&mut inst, j), j0, "unchanged");
+        inst.set_real(&[j, c], &[2.0 * j0, 0.0]).unwrap();
+        assert_eq!(get(&mut inst, j), 2.0 * j0);
+    }
+
+    #[test]
+    fn a_step_whose_input_would_overflow_is_refused() {
+        let mut inst = instance(Kind::CoSimulation);
+        let p = vr_of(&inst, "p_cmd_B1");
+        inst.enter_initialization_mode().unwrap();
+        inst.exit_initialization_mode().unwrap();
+        inst.set_real_input_derivatives(&[p], &[1], &[1e308])
+            .unwrap();
+        refused(
+            inst.do_step(0.0, 10.0),
+            &["fmi2DoStep", "`p_cmd_B1`", "inf"],
+        );
+        assert_eq!(
+            inst.time(),
+            0.0,
+            "the instance stays at the communication point"
+        );
     }
 }

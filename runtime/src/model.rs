@@ -515,6 +515,100 @@ impl<'a, S: AsRef<str>> Description<'a, S> {
     }
 }
 
+/// What the value of a parameter or input must satisfy for the equations to
+/// mean what they say: the checks the compiler makes of declared values
+/// (`compiler/src/check.rs`), for whoever sets a value at run time
+/// ([`Model::set_param`] does not check). Derived from a quantity's role in
+/// the [`Description`] ([`Description::param_bound`],
+/// [`Description::input_bound`]), so generated and interpreted models agree
+/// without a table of their own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Bound {
+    /// Any finite number (NaN and ±∞ are never accepted).
+    Finite,
+    /// Finite and ≥ 0: a damping, a spring force, a commanded pressure.
+    NonNegative,
+    /// Finite and > 0: an inertia, a stiffness, an area, a radius, a mass
+    /// (zero or less divides by zero or reverses the physics).
+    Positive,
+    /// Finite and in [0, 1]: the throttle (a fraction of full load).
+    UnitInterval,
+}
+
+impl Bound {
+    /// Whether `v` satisfies the bound.
+    pub fn admits(self, v: f64) -> bool {
+        crate::math::is_finite(v)
+            && match self {
+                Bound::Finite => true,
+                Bound::NonNegative => v >= 0.0,
+                Bound::Positive => v > 0.0,
+                Bound::UnitInterval => (0.0..=1.0).contains(&v),
+            }
+    }
+
+    /// The bound in words, for messages: "finite and > 0".
+    pub fn requirement(self) -> &'static str {
+        match self {
+            Bound::Finite => "a finite number",
+            Bound::NonNegative => "finite and >= 0",
+            Bound::Positive => "finite and > 0",
+            Bound::UnitInterval => "finite and in [0, 1]",
+        }
+    }
+}
+
+impl<S> Description<'_, S> {
+    /// The bound of parameter `p` by its role: member, wheel and vehicle
+    /// inertias and masses, gear-set ratios and stiffnesses, shaft
+    /// stiffnesses and ratios, wheel radii and the piston area, friction
+    /// radius, face count and LuGre σ0 of a shift element are
+    /// [`Bound::Positive`]; gear-set dampings, return-spring forces and
+    /// rig-load coefficients [`Bound::NonNegative`]. A parameter the
+    /// description has no role for (friction and tire coefficients, valve
+    /// lags, regularisation widths, …) is only [`Bound::Finite`]: the
+    /// description does not say more about it.
+    pub fn param_bound(&self, p: ParamId) -> Bound {
+        let positive = self.members.iter().any(|m| m.inertia == p)
+            || self
+                .gear_sets
+                .iter()
+                .any(|g| g.ratio == p || g.stiffness == p)
+            || self
+                .shift_elements
+                .iter()
+                .any(|e| e.piston == p || e.radius == p || e.faces == p || e.sigma0 == p)
+            || self.vehicle.as_ref().is_some_and(|v| {
+                v.mass == p
+                    || v.shafts.iter().any(|s| s.stiffness == p || s.ratio == p)
+                    || v.wheels.iter().any(|w| w.inertia == p || w.radius == p)
+            });
+        if positive {
+            return Bound::Positive;
+        }
+        let non_negative = self.gear_sets.iter().any(|g| g.damping == p)
+            || self.shift_elements.iter().any(|e| e.spring == p)
+            || self.rig_loads.iter().any(|l| l.viscous == p);
+        if non_negative {
+            Bound::NonNegative
+        } else {
+            Bound::Finite
+        }
+    }
+
+    /// The bound of input `k` by its kind: the throttle is a fraction of
+    /// full load ([`Bound::UnitInterval`]), a commanded booster pressure is
+    /// not negative ([`Bound::NonNegative`]). Inputs outside the
+    /// description are [`Bound::Finite`].
+    pub fn input_bound(&self, k: InputId) -> Bound {
+        match self.inputs.get(k.index()).map(|v| v.kind) {
+            Some(InputKind::Throttle) => Bound::UnitInterval,
+            Some(InputKind::PressureCommand(_)) => Bound::NonNegative,
+            None => Bound::Finite,
+        }
+    }
+}
+
 fn position<'s>(mut names: impl Iterator<Item = &'s str>, name: &str) -> Option<u32> {
     names.position(|n| n == name).map(|i| i as u32)
 }
@@ -601,5 +695,64 @@ mod tests {
         assert_eq!(rest.next(), Some(ElementId(0)));
         assert_eq!(rest.next(), None);
         assert!(b.minus(a).is_empty());
+    }
+
+    #[test]
+    fn bounds_admit_what_they_say() {
+        let nan = f64::NAN;
+        let inf = f64::INFINITY;
+        for b in [
+            Bound::Finite,
+            Bound::NonNegative,
+            Bound::Positive,
+            Bound::UnitInterval,
+        ] {
+            assert!(!b.admits(nan) && !b.admits(inf) && !b.admits(-inf), "{b:?}");
+        }
+        assert!(Bound::Finite.admits(-1e300));
+        assert!(Bound::NonNegative.admits(0.0) && !Bound::NonNegative.admits(-1e-300));
+        assert!(!Bound::Positive.admits(0.0) && Bound::Positive.admits(1e-300));
+        assert!(Bound::UnitInterval.admits(0.0) && Bound::UnitInterval.admits(1.0));
+        assert!(!Bound::UnitInterval.admits(1.0 + 1e-12) && !Bound::UnitInterval.admits(-0.5));
+    }
+
+    #[test]
+    fn bounds_follow_the_role_in_the_description() {
+        let members = [Member {
+            name: "a",
+            role: MemberRole::Input,
+            speed: StateId(0),
+            inertia: ParamId(2),
+        }];
+        let loads = [RigLoad {
+            name: "l",
+            member: MemberId(0),
+            viscous: ParamId(1),
+            torque: OutputId(0),
+        }];
+        let inputs = [
+            Variable {
+                name: "p_cmd",
+                unit: "Pa",
+                kind: InputKind::PressureCommand(ElementId(0)),
+                doc: "",
+            },
+            Variable {
+                name: "throttle",
+                unit: "1",
+                kind: InputKind::Throttle,
+                doc: "",
+            },
+        ];
+        let mut d = description(&[]);
+        d.members = &members;
+        d.rig_loads = &loads;
+        d.inputs = &inputs;
+        assert_eq!(d.param_bound(ParamId(2)), Bound::Positive);
+        assert_eq!(d.param_bound(ParamId(1)), Bound::NonNegative);
+        assert_eq!(d.param_bound(ParamId(0)), Bound::Finite);
+        assert_eq!(d.input_bound(InputId(0)), Bound::NonNegative);
+        assert_eq!(d.input_bound(InputId(1)), Bound::UnitInterval);
+        assert_eq!(d.input_bound(InputId(7)), Bound::Finite);
     }
 }
