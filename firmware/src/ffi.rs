@@ -24,8 +24,8 @@
 // checked for null and dereferenced in one commented `unsafe` block.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
-use crate::{Commands, Drive, N, OUTPUTS_CNAMES, PARAMS_CNAMES, STATES_CNAMES, nine_speed};
-use crate::{INPUTS_CNAMES, param_mut, take_off_state};
+use crate::{Commands, Drive, DriveError, N, OUTPUTS_CNAMES, PARAMS_CNAMES, STATES_CNAMES};
+use crate::{INPUTS_CNAMES, nine_speed, param_bound, param_mut, take_off_state};
 use core::ffi::{CStr, c_char};
 use core::mem::{align_of, size_of};
 
@@ -39,7 +39,10 @@ pub const ORRERY_FW_ERR_UNINIT: i32 = -2;
 pub const ORRERY_FW_ERR_INDEX: i32 = -3;
 /// A number argument is NaN or infinite.
 pub const ORRERY_FW_ERR_NON_FINITE: i32 = -4;
-/// A command is out of its range (throttle outside 0..1, negative pressure).
+/// A command is out of its range (throttle outside 0..1, negative
+/// pressure), or a parameter out of its bound (an inertia, stiffness or
+/// area not > 0, a damping below 0: `orrery_runtime::model::Bound`; the
+/// caller has the index, and the name through [`orrery_fw_name`]).
 pub const ORRERY_FW_ERR_RANGE: i32 = -5;
 /// The integration step failed (non-finite stage values or a singular
 /// matrix); the state and time are those before the step.
@@ -175,12 +178,20 @@ pub extern "C" fn orrery_fw_init(fw: *mut OrreryFw) -> i32 {
 }
 
 /// Sets parameter `index` (the order of [`orrery_fw_name`] with
-/// [`ORRERY_FW_PARAM`]) to `value`.
+/// [`ORRERY_FW_PARAM`]) to `value`: [`ORRERY_FW_ERR_NON_FINITE`] for NaN or
+/// ±∞, [`ORRERY_FW_ERR_RANGE`] for a value outside the parameter's bound
+/// (zero inertia, negative damping); the parameter is unchanged then.
 #[unsafe(no_mangle)]
 pub extern "C" fn orrery_fw_set_param(fw: *mut OrreryFw, index: u32, value: f64) -> i32 {
     status((|| {
         let h = handle(fw)?;
+        if index as usize >= PARAMS_CNAMES.len() {
+            return Err(ORRERY_FW_ERR_INDEX);
+        }
         let v = finite(value)?;
+        if !param_bound(index as usize).admits(v) {
+            return Err(ORRERY_FW_ERR_RANGE);
+        }
         let p = param_mut(h.drive.params_mut(), index as usize).ok_or(ORRERY_FW_ERR_INDEX)?;
         *p = v;
         Ok(())
@@ -192,7 +203,12 @@ pub extern "C" fn orrery_fw_set_param(fw: *mut OrreryFw, index: u32, value: f64)
 pub extern "C" fn orrery_fw_get_param(fw: *mut OrreryFw, index: u32, value: *mut f64) -> i32 {
     status((|| {
         let h = handle(fw)?;
-        let p = *param_mut(h.drive.params_mut(), index as usize).ok_or(ORRERY_FW_ERR_INDEX)?;
+        if index as usize >= PARAMS_CNAMES.len() {
+            return Err(ORRERY_FW_ERR_INDEX);
+        }
+        // Read, not `params_mut`: reading does not make the next step
+        // re-check the parameters.
+        let p = h.drive.params().get(orrery_runtime::model::ParamId(index));
         match put(value, p) {
             ORRERY_FW_OK => Ok(()),
             e => Err(e),
@@ -265,7 +281,18 @@ pub extern "C" fn orrery_fw_set_pressure(fw: *mut OrreryFw, element: u32, pressu
 pub extern "C" fn orrery_fw_step(fw: *mut OrreryFw) -> i32 {
     status((|| {
         let h = handle(fw)?;
-        h.drive.step().map(|_| ()).map_err(|_| ORRERY_FW_ERR_STEP)
+        h.drive.step().map(|_| ()).map_err(|e| match e {
+            // The setters check every value, so these cannot happen through
+            // this interface; mapped for completeness.
+            DriveError::Command { value, .. } | DriveError::Param { value, .. } => {
+                if orrery_runtime::math::is_finite(value) {
+                    ORRERY_FW_ERR_RANGE
+                } else {
+                    ORRERY_FW_ERR_NON_FINITE
+                }
+            }
+            DriveError::Step(_) => ORRERY_FW_ERR_STEP,
+        })
     })())
 }
 
@@ -340,5 +367,53 @@ pub extern "C" fn orrery_fw_lookup(kind: u32, name: *const c_char, index: *mut u
     match list.iter().position(|n| *n == wanted) {
         Some(i) => put(index, i as u32),
         None => ORRERY_FW_ERR_NAME,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::boxed::Box;
+
+    fn init() -> Box<OrreryFw> {
+        let mut fw = Box::new(OrreryFw {
+            words: [0; ORRERY_FW_STORAGE_WORDS],
+        });
+        assert_eq!(orrery_fw_init(&mut *fw), ORRERY_FW_OK);
+        fw
+    }
+
+    #[test]
+    fn set_param_refuses_values_outside_the_bound_and_keeps_the_old_one() {
+        let mut fw = init();
+        let fw = &mut *fw;
+        let d = &nine_speed::DESCRIPTION;
+        let inertia = d.members[0].inertia.index() as u32;
+        let damping = d.gear_sets[0].damping.index() as u32;
+        let get = |fw: *mut OrreryFw, i: u32| {
+            let mut v = f64::NAN;
+            assert_eq!(orrery_fw_get_param(fw, i, &mut v), ORRERY_FW_OK);
+            v
+        };
+        let j = get(fw, inertia);
+        assert!(j > 0.0);
+        assert_eq!(orrery_fw_set_param(fw, inertia, 0.0), ORRERY_FW_ERR_RANGE);
+        assert_eq!(orrery_fw_set_param(fw, inertia, -j), ORRERY_FW_ERR_RANGE);
+        assert_eq!(
+            orrery_fw_set_param(fw, inertia, f64::NAN),
+            ORRERY_FW_ERR_NON_FINITE
+        );
+        assert_eq!(orrery_fw_set_param(fw, damping, -1.0), ORRERY_FW_ERR_RANGE);
+        assert_eq!(
+            orrery_fw_set_param(fw, PARAMS_CNAMES.len() as u32, 1.0),
+            ORRERY_FW_ERR_INDEX
+        );
+        assert_eq!(get(fw, inertia), j, "unchanged by the refused calls");
+        assert_eq!(orrery_fw_set_param(fw, damping, 0.0), ORRERY_FW_OK);
+        assert_eq!(orrery_fw_set_param(fw, inertia, 1.5 * j), ORRERY_FW_OK);
+        assert_eq!(get(fw, inertia), 1.5 * j);
+        assert_eq!(orrery_fw_set_throttle(fw, 1.0), ORRERY_FW_OK);
+        assert_eq!(orrery_fw_step(fw), ORRERY_FW_OK);
     }
 }

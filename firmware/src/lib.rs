@@ -38,6 +38,7 @@ include!(concat!(env!("OUT_DIR"), "/names.rs"));
 pub use nine_speed::{M, N, NineSpeed, input, state};
 pub use orrery_runtime::Error;
 pub use orrery_runtime::Method;
+use orrery_runtime::model::{Bound, InputId, ParamId};
 use orrery_runtime::{InputSignals, Integrator, Options, System};
 
 /// The control period of the firmware loop (s): 1 kHz. Commands are
@@ -235,6 +236,99 @@ pub fn take_off_state() -> [f64; N] {
     x
 }
 
+/// Why [`Drive::step`] refused or failed a period. The state and time are
+/// those before the period in every case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DriveError {
+    /// A command is NaN, infinite or outside its range (the throttle
+    /// outside [0, 1], a pressure below 0): nothing was integrated.
+    Command {
+        /// The input's name (`throttle`, `p_cmd_FC1`, …).
+        input: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+        /// The time of the refused period (s).
+        t: f64,
+    },
+    /// A parameter set through [`Drive::params_mut`] is NaN, infinite or
+    /// outside its bound (an inertia, stiffness or area not > 0, a damping
+    /// below 0; [`Bound`]): nothing was integrated.
+    Param {
+        /// The parameter's name (`J_in`, `k_EG1`, …).
+        param: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+        /// The time of the refused period (s).
+        t: f64,
+    },
+    /// The integration failed (the runtime's error, with its time and
+    /// state index).
+    Step(Error),
+}
+
+impl From<Error> for DriveError {
+    fn from(e: Error) -> Self {
+        DriveError::Step(e)
+    }
+}
+
+impl core::fmt::Display for DriveError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            DriveError::Command {
+                input,
+                value,
+                requirement,
+                t,
+            } => write!(
+                f,
+                "command `{input}` = {value} at t = {t} s: must be {requirement}"
+            ),
+            DriveError::Param {
+                param,
+                value,
+                requirement,
+                t,
+            } => write!(
+                f,
+                "parameter `{param}` = {value} at t = {t} s: must be {requirement}"
+            ),
+            DriveError::Step(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl core::error::Error for DriveError {}
+
+/// The bound of the model's input `k` (the throttle in [0, 1], a pressure
+/// ≥ 0), from its description.
+pub fn input_bound(k: usize) -> Bound {
+    nine_speed::DESCRIPTION.input_bound(InputId(k as u32))
+}
+
+/// The bound of the model's parameter `i` (in `PARAMS_CNAMES` order), from
+/// its description's roles.
+pub fn param_bound(i: usize) -> Bound {
+    nine_speed::DESCRIPTION.param_bound(ParamId(i as u32))
+}
+
+impl Commands {
+    /// The first command outside its bound: (input index, value).
+    pub fn check(&self) -> Result<(), (usize, f64)> {
+        let mut u = [0.0; M];
+        let mut du = [0.0; M];
+        self.eval(0.0, &mut u, &mut du);
+        match (0..M).find(|&k| !input_bound(k).admits(u[k])) {
+            Some(k) => Err((k, u[k])),
+            None => Ok(()),
+        }
+    }
+}
+
 /// A controller's view of the driveline: the model with the commands of
 /// the current period, its state and a fixed-step Rodas4 integrator. All
 /// storage is inline (about 20 KB, most of it the integrator's two N×N
@@ -246,6 +340,9 @@ pub struct Drive {
     x: [f64; N],
     t: f64,
     steps: u64,
+    /// Set by [`Drive::params_mut`]: the parameters are checked before
+    /// the next step (once, not every period).
+    params_changed: bool,
 }
 
 impl Drive {
@@ -259,18 +356,52 @@ impl Drive {
             x: x0,
             t: 0.0,
             steps: 0,
+            params_changed: false,
         })
     }
 
-    /// Sets the commands of the next period(s).
+    /// Sets the commands of the next period(s). They are checked by the
+    /// next [`Drive::step`] (a NaN throttle or a negative pressure is a
+    /// [`DriveError::Command`] there, not a NaN state).
     pub fn set_commands(&mut self, commands: Commands) {
         self.model.inputs = commands;
     }
 
+    /// The commands and (if changed) the parameters against their bounds.
+    fn check(&mut self) -> Result<(), DriveError> {
+        if let Err((k, value)) = self.model.inputs.check() {
+            return Err(DriveError::Command {
+                input: nine_speed::INPUT_NAMES[k],
+                value,
+                requirement: input_bound(k).requirement(),
+                t: self.t,
+            });
+        }
+        if self.params_changed {
+            let d = &nine_speed::DESCRIPTION;
+            for (i, p) in d.params.iter().enumerate() {
+                let value = self.model.params.get(ParamId(i as u32));
+                let bound = param_bound(i);
+                if !bound.admits(value) {
+                    return Err(DriveError::Param {
+                        param: p.name,
+                        value,
+                        requirement: bound.requirement(),
+                        t: self.t,
+                    });
+                }
+            }
+            self.params_changed = false;
+        }
+        Ok(())
+    }
+
     /// One control period: [`fixed_step`] over [`H`] with the current
-    /// commands (one step, or substeps at a violent lock-up). On an error
-    /// the state and time are unchanged.
-    pub fn step(&mut self) -> Result<StepInfo, Error> {
+    /// commands (one step, or substeps at a violent lock-up). Commands and
+    /// changed parameters are checked first. On an error the state and
+    /// time are unchanged.
+    pub fn step(&mut self) -> Result<StepInfo, DriveError> {
+        self.check()?;
         let info = fixed_step(&mut self.integ, &mut self.model, self.t, &mut self.x, H)?;
         self.steps += 1;
         self.t = self.steps as f64 * H;
@@ -283,9 +414,16 @@ impl Drive {
     }
 
     /// The parameters (the declaration's values and the regularisation
-    /// widths), to change them before or between steps.
+    /// widths), to change them before or between steps; the next
+    /// [`Drive::step`] checks them ([`DriveError::Param`]).
     pub fn params_mut(&mut self) -> &mut nine_speed::Params {
+        self.params_changed = true;
         &mut self.model.params
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &nine_speed::Params {
+        &self.model.params
     }
 
     /// Every named output at the current time and state.
@@ -324,7 +462,7 @@ pub struct LaunchResult {
 /// Runs the take-off for `duration` seconds (rounded to whole control
 /// periods), setting the commands at the start of every period as a
 /// controller would.
-pub fn launch(duration: f64) -> Result<LaunchResult, Error> {
+pub fn launch(duration: f64) -> Result<LaunchResult, DriveError> {
     let mut drive = Drive::new(take_off_state())?;
     let periods = (duration / PERIOD + 0.5) as u32;
     let mut max_err: f64 = 0.0;

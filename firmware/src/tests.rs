@@ -145,3 +145,87 @@ fn a_step_needs_a_few_kilobytes_of_stack() {
     let w = handle.join().expect("the step fits in 64 KiB");
     assert!(w.is_finite());
 }
+
+/// The name of the parameter that is the inertia of the input member.
+fn input_inertia() -> (usize, &'static str) {
+    let d = &nine_speed::DESCRIPTION;
+    let i = d.members[d.input_member.index()].inertia.index();
+    (i, d.params[i].name)
+}
+
+#[test]
+fn commands_outside_their_range_are_refused_by_name_before_the_step() {
+    let mut drive = Drive::new(take_off_state()).expect("valid options");
+    drive.set_commands(take_off_commands(0.0));
+    drive.step().expect("a good period");
+    let (x, t) = (*drive.state(), drive.time());
+    let mut bad = take_off_commands(t);
+    bad.throttle = f64::NAN;
+    drive.set_commands(bad);
+    match drive.step() {
+        Err(DriveError::Command {
+            input,
+            t: at,
+            value,
+            ..
+        }) => {
+            assert_eq!(input, "throttle");
+            assert_eq!(at, t);
+            assert!(value.is_nan());
+        }
+        other => panic!("expected a refused throttle, got {other:?}"),
+    }
+    let mut bad = take_off_commands(t);
+    bad.p_cmd[2] = -1e5;
+    drive.set_commands(bad);
+    let e = drive.step().expect_err("a negative pressure is refused");
+    assert!(
+        matches!(e, DriveError::Command { input: "p_cmd_FC3", value, .. } if value == -1e5),
+        "{e:?}"
+    );
+    let text = std::format!("{e}");
+    assert!(
+        text.contains("p_cmd_FC3") && text.contains(">= 0"),
+        "{text}"
+    );
+    // Nothing moved, and good commands go on from there.
+    assert_eq!(*drive.state(), x);
+    assert_eq!(drive.time(), t);
+    drive.set_commands(take_off_commands(t));
+    drive.step().expect("good commands again");
+}
+
+#[test]
+fn a_parameter_outside_its_bound_is_refused_by_name_before_the_step() {
+    let (i, name) = input_inertia();
+    let mut drive = Drive::new(take_off_state()).expect("valid options");
+    drive.set_commands(take_off_commands(0.0));
+    let j = *param_mut(drive.params_mut(), i).expect("index in range");
+    for bad in [0.0, -j, f64::NAN] {
+        *param_mut(drive.params_mut(), i).unwrap() = bad;
+        match drive.step() {
+            Err(DriveError::Param { param, .. }) => assert_eq!(param, name),
+            other => panic!("{name} = {bad}: expected a refused parameter, got {other:?}"),
+        }
+        assert_eq!(drive.time(), 0.0);
+    }
+    *param_mut(drive.params_mut(), i).unwrap() = 2.0 * j;
+    drive.step().expect("a positive inertia is fine");
+}
+
+#[test]
+fn the_c_parameter_order_is_the_descriptions() {
+    let d = &nine_speed::DESCRIPTION;
+    assert_eq!(PARAMS_CNAMES.len(), d.params.len());
+    let mut drive = Drive::new(take_off_state()).unwrap();
+    for (i, p) in d.params.iter().enumerate() {
+        assert_eq!(PARAMS_CNAMES[i].to_str().unwrap(), p.name);
+        let v = *param_mut(drive.params_mut(), i).unwrap();
+        assert_eq!(
+            v,
+            drive.params().get(orrery_runtime::model::ParamId(i as u32))
+        );
+    }
+    let (i, _) = input_inertia();
+    assert_eq!(param_bound(i), orrery_runtime::model::Bound::Positive);
+}
