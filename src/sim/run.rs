@@ -26,10 +26,11 @@ use super::scenario::{Scenario, UpshiftRpm};
 use orrery_compiler::analysis::{kinematics, statics};
 use orrery_compiler::topology::Topology;
 use orrery_runtime::LuPlan;
-use orrery_runtime::model::{AuditChannel, StateKind};
+use orrery_runtime::model::{AuditChannel, InputId, ParamId, StateKind};
 use orrery_runtime::sparse::OwnedLuPlan;
 use orrery_runtime::{DynIntegrator, DynObserver, DynOptions, DynSystem, Method, Model};
 use serde::Serialize;
+use std::cell::Cell;
 use std::collections::VecDeque;
 use std::time::Instant;
 
@@ -68,6 +69,44 @@ pub enum SimError {
         /// What is wrong.
         message: String,
     },
+    /// A parameter of the model holds a value its equations cannot take
+    /// (NaN, ±∞, a zero or negative inertia, stiffness or area, a negative
+    /// damping, …; see [`orrery_runtime::model::Bound`]), e.g. one set with
+    /// [`Model::set_param`] before the run. Checked before the run starts.
+    #[error(
+        "model `{model}`: parameter `{parameter}` = {value} cannot be simulated: it must be {requirement}"
+    )]
+    Parameter {
+        /// Model name.
+        model: String,
+        /// The parameter's name.
+        parameter: String,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+    },
+    /// An input of the model became NaN or infinite during the run (a
+    /// profile whose interpolation overflows): the run stops at the first
+    /// time the integrator asked for it instead of producing a NaN
+    /// trajectory.
+    #[error(
+        "scenario `{scenario}`: input `{input}` is not finite at t = {} s ({what} = {})",
+        fmt_time(*t),
+        fmt_value(*value)
+    )]
+    Input {
+        /// Scenario name.
+        scenario: String,
+        /// When.
+        t: f64,
+        /// The input's name.
+        input: String,
+        /// `value` or `rate du/dt`: which of the two was not finite.
+        what: &'static str,
+        /// The value found.
+        value: f64,
+    },
     /// The integrator failed (step size underflow, non-finite state, …).
     #[error(
         "scenario `{scenario}`: integration failed{}{}",
@@ -94,6 +133,16 @@ fn fmt_time(t: f64) -> String {
         format!("{t:.4}")
     } else {
         format!("{t:.3e}")
+    }
+}
+
+/// A value for messages: plain, or in exponent form when huge or tiny
+/// (`1e300`, not three hundred digits).
+fn fmt_value(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
@@ -177,6 +226,8 @@ struct Resolver<'a> {
     sc: &'a Scenario,
     info: &'a Info,
     table: &'a GearTable,
+    /// The bound of every input, by the model's description.
+    bounds: Vec<orrery_runtime::model::Bound>,
 }
 
 impl Resolver<'_> {
@@ -261,6 +312,15 @@ impl Resolver<'_> {
                         plan::quoted_list(&self.input_names())
                     ))
                 })?;
+            let bound = self.bounds[k];
+            if let Some((i, p)) = points.iter().enumerate().find(|(_, p)| !bound.admits(p[1])) {
+                return Err(self.err(format!(
+                    "key `{key}`: point {} has value {}, but input `{name}` must be {}",
+                    i + 1,
+                    fmt_value(p[1]),
+                    bound.requirement()
+                )));
+            }
             profiles[k] = Profile::new(points.iter().map(|p| (p[0], p[1])).collect())
                 .map_err(|m| self.err(format!("key `{key}`: {m}")))?;
         }
@@ -605,6 +665,70 @@ fn initial_state<M: Model>(
     Ok(x)
 }
 
+/// Every parameter of `model` against its bound
+/// ([`Description::param_bound`](orrery_runtime::model::Description::param_bound)).
+fn check_params<M: Model>(model: &M) -> Result<(), SimError> {
+    let d = model.description();
+    for (i, p) in d.params.iter().enumerate() {
+        let id = ParamId(i as u32);
+        let (value, bound) = (model.param(id), d.param_bound(id));
+        if !bound.admits(value) {
+            return Err(SimError::Parameter {
+                model: d.name.to_string(),
+                parameter: p.name.as_ref().to_string(),
+                value,
+                requirement: bound.requirement(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The first non-finite input the integrator asked for: when, which input,
+/// and whether its value or its rate.
+#[derive(Clone, Copy, Debug)]
+struct InputFault {
+    t: f64,
+    input: usize,
+    rate: bool,
+    value: f64,
+}
+
+impl InputFault {
+    fn error(self, sc: &Scenario, info: &Info) -> SimError {
+        SimError::Input {
+            scenario: sc.name.clone(),
+            t: self.t,
+            input: info
+                .inputs
+                .get(self.input)
+                .map_or_else(|| format!("#{}", self.input), |i| i.0.clone()),
+            what: if self.rate { "rate du/dt" } else { "value" },
+            value: self.value,
+        }
+    }
+}
+
+fn input_fault(t: f64, input: usize, u: f64, du: f64) -> Option<InputFault> {
+    if !u.is_finite() {
+        Some(InputFault {
+            t,
+            input,
+            rate: false,
+            value: u,
+        })
+    } else if !du.is_finite() {
+        Some(InputFault {
+            t,
+            input,
+            rate: true,
+            value: du,
+        })
+    } else {
+        None
+    }
+}
+
 /// The model with the scenario's input profiles: the system the integrator
 /// sees.
 pub struct Plant<'m, M> {
@@ -616,15 +740,32 @@ pub struct Plant<'m, M> {
     /// compiler runs for generated code, so compiled and interpreted models
     /// factor alike).
     lu_plan: OwnedLuPlan,
+    /// The first non-finite input, once one was seen. From then on every
+    /// evaluation returns NaN, so the integrator stops (and the run reports
+    /// this, not the NaN it caused).
+    fault: Cell<Option<InputFault>>,
 }
 
 impl<M: Model> Plant<'_, M> {
+    /// The inputs at t; `None` once an input has been non-finite.
     #[inline]
-    fn inputs(&self, t: f64, u: &mut [f64; MAX_INPUTS], du: &mut [f64; MAX_INPUTS]) -> usize {
+    fn inputs(
+        &self,
+        t: f64,
+        u: &mut [f64; MAX_INPUTS],
+        du: &mut [f64; MAX_INPUTS],
+    ) -> Option<usize> {
+        if self.fault.get().is_some() {
+            return None;
+        }
         for (k, p) in self.profiles.iter().enumerate() {
             (u[k], du[k]) = p.eval(t);
+            if let Some(f) = input_fault(t, k, u[k], du[k]) {
+                self.fault.set(Some(f));
+                return None;
+            }
         }
-        self.profiles.len()
+        Some(self.profiles.len())
     }
 }
 
@@ -635,20 +776,26 @@ impl<M: Model> DynSystem for Plant<'_, M> {
 
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let (mut u, mut du) = ([0.0; MAX_INPUTS], [0.0; MAX_INPUTS]);
-        let m = self.inputs(t, &mut u, &mut du);
-        self.model.rhs(t, x, &u[..m], &du[..m], dx);
+        match self.inputs(t, &mut u, &mut du) {
+            Some(m) => self.model.rhs(t, x, &u[..m], &du[..m], dx),
+            None => dx.fill(f64::NAN),
+        }
     }
 
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) {
         let (mut u, mut du) = ([0.0; MAX_INPUTS], [0.0; MAX_INPUTS]);
-        let m = self.inputs(t, &mut u, &mut du);
-        self.model.jacobian(t, x, &u[..m], &du[..m], jac);
+        match self.inputs(t, &mut u, &mut du) {
+            Some(m) => self.model.jacobian(t, x, &u[..m], &du[..m], jac),
+            None => jac.fill(f64::NAN),
+        }
     }
 
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
         let (mut u, mut du) = ([0.0; MAX_INPUTS], [0.0; MAX_INPUTS]);
-        let m = self.inputs(t, &mut u, &mut du);
-        self.model.dfdt(t, x, &u[..m], &du[..m], ft);
+        match self.inputs(t, &mut u, &mut du) {
+            Some(m) => self.model.dfdt(t, x, &u[..m], &du[..m], ft),
+            None => ft.fill(f64::NAN),
+        }
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
@@ -1033,12 +1180,24 @@ fn method(name: &str) -> Method {
 /// The scenario is checked against the model first: unknown elements,
 /// gears or inputs, a gear change the table cannot make and inconsistent
 /// initial speeds are [`SimError::Scenario`] errors naming the key and the
-/// model's names.
+/// model's names; so is any number of the scenario out of range (it is
+/// [validated](Scenario::validate) again here, as its fields are public).
+/// A parameter of the model that its equations cannot take (set with
+/// [`Model::set_param`]: NaN, a zero inertia, a negative damping) is a
+/// [`SimError::Parameter`] before the run; an input that becomes
+/// non-finite during the run stops it with [`SimError::Input`] (time and
+/// input), a state or derivative that does with [`SimError::Integration`]
+/// (time and state).
 pub fn simulate<M: Model>(
     model: &M,
     scenario: &Scenario,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Results, SimError> {
+    scenario.validate().map_err(|message| SimError::Scenario {
+        scenario: scenario.name.clone(),
+        message,
+    })?;
+    check_params(model)?;
     let info = info_of(model)?;
     let topo = topology_of(&info.source, &info.name)?;
     info.check_against(&topo)
@@ -1056,12 +1215,23 @@ pub fn simulate<M: Model>(
             ),
         });
     }
+    let d = model.description();
     let resolved = Resolver {
         sc: scenario,
         info: &info,
         table: &table,
+        bounds: (0..d.inputs.len())
+            .map(|k| d.input_bound(InputId(k as u32)))
+            .collect(),
     }
     .resolve(&topo)?;
+    // The inputs at the start (the initial state is built from them).
+    for (k, p) in resolved.profiles.iter().enumerate() {
+        let (u, du) = p.eval(0.0);
+        if let Some(e) = input_fault(0.0, k, u, du) {
+            return Err(e.error(scenario, &info));
+        }
+    }
     let mut x = initial_state(model, &info, &topo, scenario, &resolved)?;
     let n = info.states.len();
     let rtol = vec![scenario.solver.rtol; n];
@@ -1090,6 +1260,7 @@ pub fn simulate<M: Model>(
         n,
         profiles: resolved.profiles.clone(),
         lu_plan: OwnedLuPlan::build(n, model.description().jacobian_pattern),
+        fault: Cell::new(None),
     };
     let mut locked = vec![false; info.elements.len()];
     // Elements engaged at the start count as locked from t = 0.
@@ -1121,9 +1292,13 @@ pub fn simulate<M: Model>(
         du: vec![0.0; info.inputs.len()],
     };
     let started = Instant::now();
-    let stats = integrator
-        .integrate(&mut sys, 0.0, &mut x, scenario.duration, &mut rec)
-        .map_err(integration_error)?;
+    let run = integrator.integrate(&mut sys, 0.0, &mut x, scenario.duration, &mut rec);
+    // A non-finite input is the cause of whatever the integrator then
+    // reports (its NaN derivatives), so it is the error.
+    if let Some(fault) = sys.fault.get() {
+        return Err(fault.error(scenario, &info));
+    }
+    let stats = run.map_err(integration_error)?;
     let wall = started.elapsed().as_secs_f64();
     (rec.progress)(scenario.duration);
     let mut events = rec.events;

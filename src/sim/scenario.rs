@@ -297,7 +297,13 @@ impl Scenario {
         }
     }
 
-    fn validate(&self) -> Result<(), String> {
+    /// Checks what does not depend on the model: every number finite and in
+    /// range (durations and tolerances > 0, throttle in [0, 1], pressures
+    /// 0…1000 bar, speeds, times), the keys that exclude each other. Returns
+    /// the message naming the key. [`Scenario::from_toml`] calls it, and so
+    /// does `orrery::sim::simulate`, so a scenario built or changed in code
+    /// (its fields are public) is checked like a file.
+    pub fn validate(&self) -> Result<(), String> {
         positive("duration", self.duration)?;
         positive("sample_interval", self.sample_interval)?;
         positive("solver.rtol", self.solver.rtol)?;
