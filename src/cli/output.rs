@@ -23,6 +23,11 @@
 //! * [`write_all_or_nothing`] writes a few single files (`--svg`, `--dot`,
 //!   `orrery fmu --out`);
 //! * [`Staging`] collects the files of an output directory (`simulate`).
+//!
+//! `tests/interrupted.rs` kills `simulate` and `fmu` with SIGKILL in the
+//! middle of writing and checks what the next run leaves. (Parameter
+//! sweeps, which would write many runs into one directory, do not exist
+//! yet; they would stage each run the same way.)
 
 use super::CliError;
 use std::collections::BTreeSet;
