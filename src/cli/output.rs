@@ -117,11 +117,11 @@ pub fn sweep(dir: &Path) -> Vec<String> {
     let mut owned: Vec<(u32, String, bool)> = Vec::new();
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
-        if let Some(pid) = owner_of(&name) {
-            if pid != me {
-                let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
-                owned.push((pid, name, is_dir));
-            }
+        if let Some(pid) = owner_of(&name)
+            && pid != me
+        {
+            let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+            owned.push((pid, name, is_dir));
         }
     }
     let owners: BTreeSet<u32> = owned.iter().map(|o| o.0).collect();

@@ -435,21 +435,20 @@ impl Resolver<'_> {
             at = Some(g);
             commands.push((cmd.t, g));
         }
-        if c.commands.is_empty() {
-            if let Some(g) = start {
-                if !order.contains(&g) {
-                    return Err(self.err(format!(
-                        "key `initial.gear`: gear `{}` is not in the controller's order ({})",
-                        table.names[g],
-                        plan::quoted_list(
-                            &order
-                                .iter()
-                                .map(|&g| table.names[g].clone())
-                                .collect::<Vec<_>>()
-                        )
-                    )));
-                }
-            }
+        if c.commands.is_empty()
+            && let Some(g) = start
+            && !order.contains(&g)
+        {
+            return Err(self.err(format!(
+                "key `initial.gear`: gear `{}` is not in the controller's order ({})",
+                table.names[g],
+                plan::quoted_list(
+                    &order
+                        .iter()
+                        .map(|&g| table.names[g].clone())
+                        .collect::<Vec<_>>()
+                )
+            )));
         }
         Ok(ControllerPlan {
             period: c.period,
@@ -637,28 +636,29 @@ fn initial_state<M: Model>(
     }
     // Static pre-load in a gear: per unit input torque × the engine torque now.
     let moving = speeds.iter().any(|&w| w != 0.0);
-    if kin.dof == 1 && moving {
-        if let (Some(st), Some((_, torque_out))) = (statics(topo, engaged), info.engine) {
-            let mut outputs = vec![0.0; info.outputs.len()];
-            model.outputs(0.0, &x, &u, &du, &mut outputs);
-            let t_in = outputs[torque_out];
-            for (s, set) in info.gear_sets.iter().enumerate() {
-                x[set.twist] = st.gearset_torques[s][set.compliant] * t_in / p(set.stiffness);
+    if kin.dof == 1
+        && moving
+        && let (Some(st), Some((_, torque_out))) = (statics(topo, engaged), info.engine)
+    {
+        let mut outputs = vec![0.0; info.outputs.len()];
+        model.outputs(0.0, &x, &u, &du, &mut outputs);
+        let t_in = outputs[torque_out];
+        for (s, set) in info.gear_sets.iter().enumerate() {
+            x[set.twist] = st.gearset_torques[s][set.compliant] * t_in / p(set.stiffness);
+        }
+        for &(e, torque) in &st.shift_torques {
+            let el = &info.elements[e];
+            let f_n = (u[el.command] * p(el.piston) - p(el.spring)).max(0.0);
+            if f_n > 0.0 {
+                let mu = torque * t_in / (f_n * p(el.radius) * p(el.faces));
+                x[el.bristle] = mu / p(el.sigma0);
             }
-            for &(e, torque) in &st.shift_torques {
-                let el = &info.elements[e];
-                let f_n = (u[el.command] * p(el.piston) - p(el.spring)).max(0.0);
-                if f_n > 0.0 {
-                    let mu = torque * t_in / (f_n * p(el.radius) * p(el.faces));
-                    x[el.bristle] = mu / p(el.sigma0);
-                }
-            }
-            if let Some(veh) = &info.vehicle {
-                let from_out = veh.shafts.iter().filter(|s| s.from == out).count();
-                for sh in veh.shafts.iter().filter(|s| s.from == out) {
-                    let t_shaft = st.output_torque * t_in / from_out as f64;
-                    x[sh.twist] = t_shaft / p(sh.stiffness);
-                }
+        }
+        if let Some(veh) = &info.vehicle {
+            let from_out = veh.shafts.iter().filter(|s| s.from == out).count();
+            for sh in veh.shafts.iter().filter(|s| s.from == out) {
+                let t_shaft = st.output_torque * t_in / from_out as f64;
+                x[sh.twist] = t_shaft / p(sh.stiffness);
             }
         }
     }
@@ -1008,16 +1008,17 @@ impl<'m, M: Model> DynObserver<Plant<'m, M>> for Recorder<'_, M> {
             }
             self.locked[i] = locked_now;
         }
-        if let Some(veh) = &info.vehicle {
-            if !self.reached_100 && x[veh.velocity] * KMH >= 100.0 {
-                self.reached_100 = true;
-                self.events.push(Event {
-                    t,
-                    kind: "0-100 km/h".into(),
-                    subject: String::new(),
-                    detail: format!("100 km/h reached at t = {t:.2} s"),
-                });
-            }
+        if let Some(veh) = &info.vehicle
+            && !self.reached_100
+            && x[veh.velocity] * KMH >= 100.0
+        {
+            self.reached_100 = true;
+            self.events.push(Event {
+                t,
+                kind: "0-100 km/h".into(),
+                subject: String::new(),
+                detail: format!("100 km/h reached at t = {t:.2} s"),
+            });
         }
         if t - self.last_progress >= 0.05 * self.duration.min(2.0) {
             self.last_progress = t;

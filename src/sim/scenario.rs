@@ -317,17 +317,17 @@ impl Scenario {
         if let Some(rpm) = self.initial.input_rpm {
             non_negative("initial.input_rpm", rpm)?;
         }
-        if let Some(rpm) = self.initial.output_rpm {
-            if !rpm.is_finite() {
-                return Err(format!(
-                    "key `initial.output_rpm`: expected a finite speed, found {rpm}"
-                ));
-            }
+        if let Some(rpm) = self.initial.output_rpm
+            && !rpm.is_finite()
+        {
+            return Err(format!(
+                "key `initial.output_rpm`: expected a finite speed, found {rpm}"
+            ));
         }
-        if let Some(v) = self.initial.vehicle_kmh {
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err("key `initial.vehicle_kmh`: expected a speed ≥ 0".into());
-            }
+        if let Some(v) = self.initial.vehicle_kmh
+            && !(v >= 0.0 && v.is_finite())
+        {
+            return Err("key `initial.vehicle_kmh`: expected a speed ≥ 0".into());
         }
         if self.initial.output_rpm.is_some() && self.initial.vehicle_kmh.is_some() {
             return Err(
@@ -364,13 +364,13 @@ impl Scenario {
             ] {
                 let Some(speeds) = speeds else { continue };
                 let key = format!("controller.{key}");
-                if let (UpshiftRpm::PerGear(v), Some(pairs)) = (speeds, pairs) {
-                    if v.len() != pairs {
-                        return Err(format!(
-                            "key `{key}`: expected one speed per gear pair of `controller.order` ({pairs}), found {}",
-                            v.len()
-                        ));
-                    }
+                if let (UpshiftRpm::PerGear(v), Some(pairs)) = (speeds, pairs)
+                    && v.len() != pairs
+                {
+                    return Err(format!(
+                        "key `{key}`: expected one speed per gear pair of `controller.order` ({pairs}), found {}",
+                        v.len()
+                    ));
                 }
                 for r in speeds.values() {
                     positive(&key, r)?;
@@ -417,12 +417,12 @@ impl Scenario {
                 }
                 profile_points(&key, ramp, 0.0, 1000.0)?;
             }
-            if let (Some(top), Some(order)) = (&c.top_gear, &c.order) {
-                if !order.contains(top) {
-                    return Err(format!(
-                        "key `controller.top_gear`: \"{top}\" is not in `controller.order`"
-                    ));
-                }
+            if let (Some(top), Some(order)) = (&c.top_gear, &c.order)
+                && !order.contains(top)
+            {
+                return Err(format!(
+                    "key `controller.top_gear`: \"{top}\" is not in `controller.order`"
+                ));
             }
             if self.initial.gear.is_none() {
                 return Err("key `initial.gear`: a controller needs the gear it starts in".into());

@@ -119,11 +119,12 @@ impl Progress {
     }
 
     fn update(&self, t: f64) {
-        if let Some(bar) = &self.bar {
-            if t.is_finite() && t >= 0.0 {
-                bar.set_position((t * 1000.0) as u64);
-                bar.set_message(format!("t = {t:.2} s"));
-            }
+        if let Some(bar) = &self.bar
+            && t.is_finite()
+            && t >= 0.0
+        {
+            bar.set_position((t * 1000.0) as u64);
+            bar.set_message(format!("t = {t:.2} s"));
         }
     }
 
