@@ -425,7 +425,7 @@ fn an_integration_failure_names_time_state_and_cause() {
     let s = dir.path().join("boom.toml");
     fs::write(
         &s,
-        "name = \"boom\"\nduration = 1\n[initial]\ngear = \"1\"\ninput_rpm = 1000\n[inputs]\nthrottle = [[0.0, 1e300]]\n",
+        "name = \"boom\"\nduration = 1\n[initial]\ngear = \"1\"\ninput_rpm = 1000\n[inputs]\np_cmd_C2 = [[0.0, 1e300]]\n",
     )
     .unwrap();
     let out = dir.path().join("out");

@@ -60,7 +60,7 @@ fn a_macro_model_shifts_by_a_gear_command() {
 fn integration_errors_keep_the_runtime_error_as_source() {
     let model = two_speed::TwoSpeed::new([0.0; two_speed::M]);
     let s = scenario(
-        "name = \"boom\"\nduration = 1\n[initial]\ngear = \"1\"\ninput_rpm = 1000\n[inputs]\nthrottle = [[0.0, 1e300]]\n",
+        "name = \"boom\"\nduration = 1\n[initial]\ngear = \"1\"\ninput_rpm = 1000\n[inputs]\np_cmd_L = [[0.0, 1e300]]\n",
     );
     let e = simulate(&model, &s, &mut |_| {}).expect_err("the run blows up");
     let SimError::Integration { t, state, .. } = &e else {
