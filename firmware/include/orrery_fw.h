@@ -31,7 +31,7 @@ extern "C" {
 #define ORRERY_FW_ERR_UNINIT (-2)    /* the handle was not initialised */
 #define ORRERY_FW_ERR_INDEX (-3)     /* index or count out of range */
 #define ORRERY_FW_ERR_NON_FINITE (-4) /* NaN or infinite argument */
-#define ORRERY_FW_ERR_RANGE (-5)     /* throttle outside 0..1, pressure < 0 */
+#define ORRERY_FW_ERR_RANGE (-5)     /* throttle outside 0..1, pressure < 0, parameter outside its bound */
 #define ORRERY_FW_ERR_STEP (-6)      /* the step failed; state unchanged */
 #define ORRERY_FW_ERR_NAME (-7)      /* no variable of that name */
 
