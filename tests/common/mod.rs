@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod gearbox;
+
 use orrery::runtime::model::{Description, InputKind, StateKind};
 
 /// A small deterministic generator (SplitMix64) so test states are

@@ -1,0 +1,506 @@
+//! Property tests over random gearboxes (issue 15): transmissions of 2–5
+//! simple or double-pinion sets with shared members, 3–7 clutches and
+//! brakes and a gears table of single-DOF combinations, on a rig or in a
+//! vehicle (`tests/common/gearbox.rs`), each compiled at run time into an
+//! interpreted model. For every one:
+//!
+//! - the analytic Jacobian equals central finite differences at random
+//!   states;
+//! - a short run, held in a gear while another element drags, conserves
+//!   energy to 1e-6 of the engine's work (the audit model's bookkeeping);
+//! - every gear simulated from rest reaches the kinematic ratio within
+//!   0.1 %;
+//! - the statics balance: every member's torques sum to zero with the
+//!   gear-set torques in the Willis proportions, the output torque is the
+//!   ratio times the input torque (power in = power out at the kinematic
+//!   speeds), and on a rig a simulation held at the gear's equilibrium
+//!   carries the static torques in every element.
+//!
+//! A failing case is shrunk by proptest to a minimal gearbox; the panic
+//! message holds its `.gear` text and the seed. The seed is
+//! `ORRERY_PROPTEST_SEED` (decimal or 0x-hex; default [`DEFAULT_SEED`]), the
+//! number of cases per property `ORRERY_PROPTEST_CASES` (defaults below,
+//! sized for CI).
+// Matrix code reads best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use common::gearbox::{self, Case, ENGINE_TORQUE, Gearbox, Load, MIN_FIRMNESS, SetKind};
+use common::{Rng, random_point};
+use orrery::compiler::analysis::{kinematics, statics};
+use orrery::compiler::compile_str;
+use orrery::runtime::Model;
+use orrery::runtime::model::{InputKind, StateKind};
+use orrery::sim::{Results, Scenario, energy_audit, simulate};
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner};
+use std::cell::Cell;
+
+/// The seed every property draws its gearboxes from unless
+/// `ORRERY_PROPTEST_SEED` says otherwise.
+const DEFAULT_SEED: u64 = 0x0E55_0015_6EA2_B0C5;
+
+fn seed() -> u64 {
+    match std::env::var("ORRERY_PROPTEST_SEED") {
+        Ok(s) => {
+            let s = s.trim();
+            let parsed = match s.strip_prefix("0x") {
+                Some(hex) => u64::from_str_radix(hex, 16),
+                None => s.parse(),
+            };
+            parsed.unwrap_or_else(|e| panic!("ORRERY_PROPTEST_SEED={s}: {e}"))
+        }
+        Err(_) => DEFAULT_SEED,
+    }
+}
+
+fn cases(default: u32) -> u32 {
+    match std::env::var("ORRERY_PROPTEST_CASES") {
+        Ok(s) => s
+            .trim()
+            .parse()
+            .unwrap_or_else(|e| panic!("ORRERY_PROPTEST_CASES={s}: {e}")),
+        Err(_) => default,
+    }
+}
+
+/// Runs `property` over `default_cases` random gearboxes (seeded, no
+/// persistence file); on failure panics with the property's message, the
+/// shrunk gearbox's `.gear` text and the seed to reproduce it.
+fn check(name: &str, default_cases: u32, property: impl Fn(&Gearbox) -> Result<(), String>) {
+    let seed = seed();
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let config = Config {
+        cases: cases(default_cases),
+        failure_persistence: None,
+        // Each shrink step re-runs simulations; a bounded search still ends
+        // far smaller than the draw.
+        max_shrink_iters: 256,
+        ..Config::default()
+    };
+    let mut runner = TestRunner::new_with_rng(
+        config.clone(),
+        TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
+    );
+    let (ran, gears, doubles, vehicles) = (Cell::new(0), Cell::new(0), Cell::new(0), Cell::new(0));
+    let started = std::time::Instant::now();
+    let result = runner.run(&gearbox::strategy(), |case| {
+        let gb = match &case {
+            Case::Valid(gb) => gb,
+            Case::Invalid(_, diagnostics) => {
+                return Err(TestCaseError::fail(format!(
+                    "the generator's gearbox does not compile:\n{diagnostics}"
+                )));
+            }
+        };
+        ran.set(ran.get() + 1);
+        gears.set(gears.get() + gb.gears.len());
+        doubles.set(
+            doubles.get()
+                + gb.sets
+                    .iter()
+                    .filter(|s| s.kind == SetKind::DoublePinion)
+                    .count(),
+        );
+        vehicles.set(vehicles.get() + usize::from(matches!(gb.load, Load::Vehicle { .. })));
+        property(gb).map_err(TestCaseError::fail)
+    });
+    match result {
+        Ok(()) => eprintln!(
+            "{name}: {} gearboxes ({} gears, {} double-pinion sets, {} vehicles) passed in {:.1} s, seed {seed:#x}",
+            ran.get(),
+            gears.get(),
+            doubles.get(),
+            vehicles.get(),
+            started.elapsed().as_secs_f64()
+        ),
+        Err(TestError::Fail(reason, case)) => panic!(
+            "{name} failed; seed {seed:#x} (ORRERY_PROPTEST_SEED={seed:#x}), {} cases configured.\n\
+             {reason}\nminimal gearbox:\n{}",
+            config.cases,
+            case.text()
+        ),
+        Err(TestError::Abort(reason)) => {
+            panic!("{name} aborted: {reason}; seed {seed:#x}")
+        }
+    }
+}
+
+fn compiled(gb: &Gearbox) -> Result<orrery::compiler::Compiled, String> {
+    let text = gb.render();
+    compile_str(&text).map_err(|d| format!("does not compile:\n{}", d.render("random.gear", &text)))
+}
+
+/// A typical magnitude of each kind of state: finite-difference steps are
+/// taken relative to it (as in tests/jacobian.rs).
+fn typical_scale(kind: StateKind) -> f64 {
+    match kind {
+        StateKind::MemberSpeed => 100.0,
+        StateKind::GearSetTwist => 1e-3,
+        StateKind::FrictionState => 1e-5,
+        StateKind::Pressure => 1e6,
+        StateKind::ShaftTwist => 0.1,
+        StateKind::WheelSpeed => 50.0,
+        StateKind::VehicleSpeed => 20.0,
+        StateKind::Energy => 1e4,
+    }
+}
+
+/// (a) The analytic Jacobian of the interpreted model against central
+/// differences with one Richardson step (error O(h⁴), step 1e-4 of the
+/// state's typical scale) at three random states, compared as
+/// tests/jacobian.rs does: an entry with |J_ij| ≥ 1e-6·‖J_i‖∞ agrees to a
+/// relative 1e-6, smaller ones to 1e-6·‖J_i‖∞ absolutely.
+fn jacobian_matches_finite_differences(gb: &Gearbox) -> Result<(), String> {
+    let model = compiled(gb)?.model();
+    let d = model.description();
+    let n = d.n();
+    let kinds: Vec<StateKind> = d.states.iter().map(|s| s.kind).collect();
+    let mut rng = Rng::new(gb.state_seed);
+    let mut compared = 0usize;
+    for sample in 0..3 {
+        // States from the shared generator; inputs held (du/dt = 0) with
+        // pressures within the 20 bar maximum, like tests/ten_speed.rs.
+        let (x, _, _) = random_point(&mut rng, &d);
+        let u: Vec<f64> = d
+            .inputs
+            .iter()
+            .map(|i| match i.kind {
+                InputKind::Throttle => rng.uniform(0.0, 1.0),
+                InputKind::PressureCommand(_) => rng.uniform(0.0, 20e5),
+            })
+            .collect();
+        let du = vec![0.0; u.len()];
+        let t = rng.uniform(0.0, 5.0);
+        let f = |x: &[f64]| {
+            let mut dx = vec![0.0; n];
+            model.rhs(t, x, &u, &du, &mut dx);
+            dx
+        };
+        let mut jac = vec![f64::NAN; n * n];
+        model.jacobian(t, &x, &u, &du, &mut jac);
+        let mut fd = vec![0.0; n * n];
+        for j in 0..n {
+            let h = 1e-4 * typical_scale(kinds[j]);
+            let central = |h: f64| {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[j] += h;
+                xm[j] -= h;
+                let (fp, fm) = (f(&xp), f(&xm));
+                (0..n)
+                    .map(|i| (fp[i] - fm[i]) / (2.0 * h))
+                    .collect::<Vec<_>>()
+            };
+            let (d1, d2) = (central(h), central(h / 2.0));
+            for i in 0..n {
+                fd[i * n + j] = (4.0 * d2[i] - d1[i]) / 3.0;
+            }
+        }
+        for i in 0..n {
+            let row = &jac[i * n..(i + 1) * n];
+            let floor = 1e-6 * row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for j in 0..n {
+                let (a, e) = (jac[i * n + j], fd[i * n + j]);
+                let (si, sj) = (&d.states[i].name, &d.states[j].name);
+                if a.abs() >= floor && floor > 0.0 {
+                    let rel = (a - e).abs() / a.abs();
+                    if !(rel <= 1e-6) {
+                        return Err(format!(
+                            "state sample {sample}: ∂f[{si}]/∂{sj} analytic {a:e}, finite differences {e:e} (relative {rel:.2e})"
+                        ));
+                    }
+                    compared += 1;
+                } else if !((a - e).abs() <= floor.max(1e-12)) {
+                    return Err(format!(
+                        "state sample {sample}: small ∂f[{si}]/∂{sj} analytic {a:e}, finite differences {e:e}"
+                    ));
+                }
+            }
+        }
+    }
+    if compared < 3 * n {
+        return Err(format!("only {compared} entries compared for {n} states"));
+    }
+    Ok(())
+}
+
+fn run(model: &impl Model, toml: &str) -> Result<Results, String> {
+    let scenario = Scenario::from_toml("random gearbox scenario", toml)
+        .map_err(|e| format!("scenario:\n{toml}\n{e}"))?;
+    simulate(model, &scenario, &mut |_| {}).map_err(|e| format!("{e}\nscenario:\n{toml}"))
+}
+
+/// (b) Held in the first gear of the table at full throttle from 1500 rpm,
+/// with one element outside the gear (if there is one) dragging under a
+/// pressure ramp to 2 bar, the audit model's energy balance closes: the
+/// engine's work equals the change of kinetic and elastic energy plus every
+/// dissipation to 1e-6 of the engine's work.
+fn run_conserves_energy(gb: &Gearbox) -> Result<(), String> {
+    let model = compiled(gb)?.audited().model();
+    let gear = &gb.gears[0];
+    let drag = (0..gb.elements.len())
+        .find(|e| !gear.elements.contains(e))
+        .map(|e| {
+            format!(
+                "[pressure]\n{} = [[0.0, 0.0], [0.4, 2.0]]\n",
+                gb.element_name(e)
+            )
+        })
+        .unwrap_or_default();
+    let toml = format!(
+        "name = \"energy\"\nduration = 0.5\nsample_interval = 0.005\nthrottle = [[0.0, 1.0]]\n\
+         [initial]\ngear = \"{}\"\ninput_rpm = 1500.0\n{drag}",
+        gear.name
+    );
+    let results = run(&model, &toml)?;
+    let audit = energy_audit(&model, &results).ok_or("the audit model has no energy audit")?;
+    let engine = audit.engine_work_j;
+    if !(engine > 100.0) {
+        return Err(format!(
+            "gear {}: the engine did only {engine} J of work",
+            gear.name
+        ));
+    }
+    if !(audit.residual_j.abs() <= 1e-6 * engine) {
+        return Err(format!(
+            "gear {}: energy residual {:e} J is {:.2e} of the engine work {engine:.1} J ({audit:?})\nscenario:\n{toml}",
+            gear.name,
+            audit.residual_j,
+            audit.residual_j.abs() / engine
+        ));
+    }
+    Ok(())
+}
+
+/// (c) Every gear of the table, its elements at 20 bar and full throttle
+/// for 2 s: ω_inp/ω_out over the last 0.2 s is the kinematic ratio within
+/// 0.1 %. A rig starts from rest, so the speeds start at 0 and the ratio
+/// comes out of the dynamics alone, not from an initial state set to it. A
+/// vehicle starts at 20 km/h (the simulator's initial speeds of the gear):
+/// from rest its engine moves 1–3 t by a few rad/s in a short run, and at
+/// such speeds the rates of the compliant gear sets and prop shafts, not
+/// the gear, dominate ω_in/ω_out (a shrunk case was 0.1 % off at 1.2 rad/s
+/// after 0.5 s). 2 s rather than less because gears with nearly dependent
+/// sets have a slowly decaying soft mode (`gearbox::MIN_FIRMNESS`).
+fn gears_reach_the_kinematic_ratio(gb: &Gearbox) -> Result<(), String> {
+    let model = compiled(gb)?.model();
+    let start = match gb.load {
+        Load::Rig { .. } => "input_rpm = 0.0",
+        Load::Vehicle { .. } => "vehicle_kmh = 20.0",
+    };
+    // Soft gears (see `gearbox::MIN_FIRMNESS`) are left out here.
+    for gear in gb.gears.iter().filter(|g| g.firmness >= MIN_FIRMNESS) {
+        let toml = format!(
+            "name = \"hold\"\nduration = 2.0\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
+             [initial]\ngear = \"{}\"\n{start}\n",
+            gear.name
+        );
+        let results = run(&model, &toml)?;
+        let t = results.time();
+        let w_in = &results.data[results.layout.input_speed];
+        let w_out = &results.data[results.layout.output_speed];
+        let mut samples = 0;
+        for k in (0..t.len()).filter(|&k| t[k] >= 1.8) {
+            let r = w_in[k] / w_out[k];
+            if !((r / gear.ratio - 1.0).abs() <= 1e-3) {
+                return Err(format!(
+                    "gear {}: ω_in/ω_out = {r} at t = {} s ({} / {} rad/s), kinematic ratio {} (firmness {:.4})",
+                    gear.name, t[k], w_in[k], w_out[k], gear.ratio, gear.firmness
+                ));
+            }
+            samples += 1;
+        }
+        if samples < 5 {
+            return Err(format!("gear {}: only {samples} samples", gear.name));
+        }
+    }
+    Ok(())
+}
+
+/// The Willis coefficients n of a set, written out here from the textbook
+/// relations (README): simple ω_s + k·ω_r − (1 + k)·ω_c = 0, double-pinion
+/// ω_s − k·ω_r − (1 − k)·ω_c = 0; [sun, carrier, ring]. A lossless set
+/// does no work, Σ T·ω = 0 for every motion it allows, so its torques are
+/// proportional to n.
+fn willis(kind: SetKind, k: f64) -> [f64; 3] {
+    match kind {
+        SetKind::Simple => [1.0, -(1.0 + k), k],
+        SetKind::DoublePinion => [1.0, -(1.0 - k), -k],
+    }
+}
+
+/// (d) Statics of every gear per unit input torque, checked without the
+/// compiler's own equations: the kinematic speeds satisfy each set's Willis
+/// relation; each set's torques are proportional to its Willis
+/// coefficients (so it does no work); every member's torques (input 1,
+/// load −T_out, sets, elements +T on `to`, −T on `from`) sum to zero;
+/// power in equals power out, T_out·ω_out = T_in·ω_in, so T_out is the
+/// ratio. On a rig, the gear is then simulated from its equilibrium (the
+/// viscous load set so that the engine's torque holds the input at
+/// 200 rad/s) and the simulated element torques are the static ones × the
+/// engine torque.
+fn statics_balance(gb: &Gearbox) -> Result<(), String> {
+    let c = compiled(gb)?;
+    let topo = &c.topology;
+    let n = gb.inertias.len();
+    for gear in &gb.gears {
+        let name = &gear.name;
+        let kin = kinematics(topo, &gear.elements);
+        let speeds = kin
+            .speeds
+            .ok_or_else(|| format!("gear {name}: no kinematic speeds"))?;
+        let st = statics(topo, &gear.elements)
+            .ok_or_else(|| format!("gear {name}: no unique statics"))?;
+        let tol = 1e-9;
+        let scale = speeds.iter().fold(1.0f64, |m, w| m.max(w.abs()));
+        for (s, set) in gb.sets.iter().enumerate() {
+            let nw = willis(set.kind, set.k());
+            let residual: f64 = (0..3).map(|p| nw[p] * speeds[set.ports[p]]).sum();
+            if !(residual.abs() <= tol * scale * (2.0 + set.k())) {
+                return Err(format!(
+                    "gear {name}: G{} Willis residual {residual:e} at the kinematic speeds {speeds:?}",
+                    s + 1
+                ));
+            }
+            let t = st.gearset_torques[s];
+            let lambda = t[0];
+            let tscale = t.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            for p in 0..3 {
+                if !((t[p] - lambda * nw[p]).abs() <= tol * tscale) {
+                    return Err(format!(
+                        "gear {name}: G{} torques {t:?} not in the Willis proportions {nw:?}",
+                        s + 1
+                    ));
+                }
+            }
+        }
+        let mut balance = vec![0.0; n];
+        balance[0] += 1.0;
+        balance[1] -= st.output_torque;
+        for (s, set) in gb.sets.iter().enumerate() {
+            for p in 0..3 {
+                balance[set.ports[p]] += st.gearset_torques[s][p];
+            }
+        }
+        for &(e, t) in &st.shift_torques {
+            let el = &gb.elements[e];
+            balance[el.to] += t;
+            if let Some(f) = el.from {
+                balance[f] -= t;
+            }
+            let slip = el.from.map_or(0.0, |f| speeds[f]) - speeds[el.to];
+            if !(slip.abs() <= tol * scale) {
+                return Err(format!(
+                    "gear {name}: engaged {} slips at {slip:e} in the kinematics",
+                    gb.element_name(e)
+                ));
+            }
+        }
+        let bscale = st
+            .gearset_torques
+            .iter()
+            .flatten()
+            .chain(st.shift_torques.iter().map(|t| &t.1))
+            .fold(1.0f64, |m, x| m.max(x.abs()));
+        for (m, b) in balance.iter().enumerate() {
+            if !(b.abs() <= tol * bscale) {
+                return Err(format!(
+                    "gear {name}: the torques on member {} do not balance: {b:e} ({st:?})",
+                    gearbox::member_name(m)
+                ));
+            }
+        }
+        // Power: T_in·ω_in = T_out·ω_out, with T_in = 1 and ω_in = 1.
+        let power_out = st.output_torque * speeds[1];
+        if !((power_out - 1.0).abs() <= tol) {
+            return Err(format!(
+                "gear {name}: power out {power_out} per unit power in"
+            ));
+        }
+        if !((st.output_torque / gear.ratio - 1.0).abs() <= tol) {
+            return Err(format!(
+                "gear {name}: output torque {} per unit input torque, ratio {}",
+                st.output_torque, gear.ratio
+            ));
+        }
+        if matches!(gb.load, Load::Rig { .. }) {
+            simulated_statics(gb, gear, &st)?;
+        }
+    }
+    Ok(())
+}
+
+/// Input speed of the equilibrium runs, rad/s.
+const EQUILIBRIUM_INPUT_SPEED: f64 = 200.0;
+
+/// Gear `gear` held at full throttle on a rig whose viscous load d balances
+/// the engine at ω_in = 200 rad/s (d·ω_out = ratio·T_e with
+/// ω_out = ω_in/ratio: d = ratio²·T_e/ω_in), started at those speeds:
+/// after 0.4 s (the compliances' transients decayed) every gear-set and
+/// engaged-element torque is the static one × T_e, within 0.1 % of the
+/// largest.
+fn simulated_statics(
+    gb: &Gearbox,
+    gear: &gearbox::Gear,
+    st: &orrery::compiler::analysis::Statics,
+) -> Result<(), String> {
+    let d = gear.ratio * gear.ratio * ENGINE_TORQUE / EQUILIBRIUM_INPUT_SPEED;
+    let rig = gb.with_rig_load(d);
+    let model = compiled(&rig)?.model();
+    let rpm = EQUILIBRIUM_INPUT_SPEED * 60.0 / (2.0 * std::f64::consts::PI);
+    let toml = format!(
+        "name = \"equilibrium\"\nduration = 0.4\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
+         [initial]\ngear = \"{}\"\ninput_rpm = {rpm}\n",
+        gear.name
+    );
+    let results = run(&model, &toml)?;
+    let k = results.len() - 1;
+    let layout = &results.layout;
+    let value = |c: usize| results.data[c][k];
+    let mut expected = Vec::new();
+    for (s, cols) in layout.gear_sets.iter().enumerate() {
+        for p in 0..3 {
+            expected.push((
+                format!("{} port {p}", cols.name),
+                value(cols.torques[p]),
+                st.gearset_torques[s][p] * ENGINE_TORQUE,
+            ));
+        }
+    }
+    for &(e, t) in &st.shift_torques {
+        let cols = &layout.elements[e];
+        expected.push((cols.name.clone(), value(cols.torque), t * ENGINE_TORQUE));
+    }
+    let largest = expected.iter().fold(0.0f64, |m, x| m.max(x.2.abs()));
+    for (what, simulated, fixed) in &expected {
+        if !((simulated - fixed).abs() <= 1e-3 * largest) {
+            return Err(format!(
+                "gear {} at equilibrium (rig load {d}): {what} torque {simulated} N·m simulated, {fixed} N·m static\nrig:\n{}",
+                gear.name,
+                rig.render()
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn random_gearboxes_jacobian_matches_finite_differences() {
+    check("jacobian", 24, jacobian_matches_finite_differences);
+}
+
+#[test]
+fn random_gearboxes_conserve_energy() {
+    check("energy", 12, run_conserves_energy);
+}
+
+#[test]
+fn random_gearboxes_reach_the_kinematic_ratio_in_every_gear() {
+    check("ratios", 12, gears_reach_the_kinematic_ratio);
+}
+
+#[test]
+fn random_gearboxes_statics_balance() {
+    check("statics", 12, statics_balance);
+}
