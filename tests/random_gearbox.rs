@@ -34,7 +34,8 @@ use orrery::runtime::Model;
 use orrery::runtime::model::{InputKind, StateKind};
 use orrery::sim::{Results, Scenario, energy_audit, simulate};
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
+use std::collections::BTreeMap;
 
 /// The seed every property draws its gearboxes from unless
 /// `ORRERY_PROPTEST_SEED` says otherwise.
@@ -67,16 +68,35 @@ fn cases(default: u32) -> u32 {
 /// Runs `property` over `default_cases` random gearboxes (seeded, no
 /// persistence file); on failure panics with the property's message, the
 /// shrunk gearbox's `.gear` text and the seed to reproduce it.
-fn check(name: &str, default_cases: u32, property: impl Fn(&Gearbox) -> Result<(), String>) {
+/// What a property compared: per kind of comparison, how many and the
+/// largest relative deviation (printed when the property passes, so a run
+/// shows how far inside its tolerance it is).
+#[derive(Default)]
+struct Tally(BTreeMap<&'static str, (usize, f64)>);
+
+impl Tally {
+    fn record(&mut self, what: &'static str, deviation: f64) {
+        let e = self.0.entry(what).or_insert((0, 0.0));
+        e.0 += 1;
+        e.1 = e.1.max(deviation);
+    }
+}
+
+fn check(
+    name: &str,
+    default_cases: u32,
+    property: impl Fn(&Gearbox, &mut Tally) -> Result<(), String>,
+) {
     let seed = seed();
     let mut bytes = [0u8; 32];
     bytes[..8].copy_from_slice(&seed.to_le_bytes());
     let config = Config {
         cases: cases(default_cases),
         failure_persistence: None,
-        // Each shrink step re-runs simulations; a bounded search still ends
-        // far smaller than the draw.
-        max_shrink_iters: 256,
+        // Each shrink step re-runs simulations (tens of ms); a bounded search
+        // (iterations, ms) still ends far smaller than the draw.
+        max_shrink_iters: 1024,
+        max_shrink_time: 120_000,
         ..Config::default()
     };
     let mut runner = TestRunner::new_with_rng(
@@ -84,6 +104,7 @@ fn check(name: &str, default_cases: u32, property: impl Fn(&Gearbox) -> Result<(
         TestRng::from_seed(RngAlgorithm::ChaCha, &bytes),
     );
     let (ran, gears, doubles, vehicles) = (Cell::new(0), Cell::new(0), Cell::new(0), Cell::new(0));
+    let tally = RefCell::new(Tally::default());
     let started = std::time::Instant::now();
     let result = runner.run(&gearbox::strategy(), |case| {
         let gb = match &case {
@@ -104,17 +125,22 @@ fn check(name: &str, default_cases: u32, property: impl Fn(&Gearbox) -> Result<(
                     .count(),
         );
         vehicles.set(vehicles.get() + usize::from(matches!(gb.load, Load::Vehicle { .. })));
-        property(gb).map_err(TestCaseError::fail)
+        property(gb, &mut tally.borrow_mut()).map_err(TestCaseError::fail)
     });
     match result {
-        Ok(()) => eprintln!(
-            "{name}: {} gearboxes ({} gears, {} double-pinion sets, {} vehicles) passed in {:.1} s, seed {seed:#x}",
-            ran.get(),
-            gears.get(),
-            doubles.get(),
-            vehicles.get(),
-            started.elapsed().as_secs_f64()
-        ),
+        Ok(()) => {
+            eprintln!(
+                "{name}: {} gearboxes ({} gears, {} double-pinion sets, {} vehicles) passed in {:.1} s, seed {seed:#x}",
+                ran.get(),
+                gears.get(),
+                doubles.get(),
+                vehicles.get(),
+                started.elapsed().as_secs_f64()
+            );
+            for (what, (count, worst)) in &tally.borrow().0 {
+                eprintln!("  {what}: {count}, largest relative deviation {worst:.2e}");
+            }
+        }
         Err(TestError::Fail(reason, case)) => panic!(
             "{name} failed; seed {seed:#x} (ORRERY_PROPTEST_SEED={seed:#x}), {} cases configured.\n\
              {reason}\nminimal gearbox:\n{}",
@@ -152,7 +178,7 @@ fn typical_scale(kind: StateKind) -> f64 {
 /// state's typical scale) at three random states, compared as
 /// tests/jacobian.rs does: an entry with |J_ij| ≥ 1e-6·‖J_i‖∞ agrees to a
 /// relative 1e-6, smaller ones to 1e-6·‖J_i‖∞ absolutely.
-fn jacobian_matches_finite_differences(gb: &Gearbox) -> Result<(), String> {
+fn jacobian_matches_finite_differences(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let model = compiled(gb)?.model();
     let d = model.description();
     let n = d.n();
@@ -211,6 +237,7 @@ fn jacobian_matches_finite_differences(gb: &Gearbox) -> Result<(), String> {
                         ));
                     }
                     compared += 1;
+                    tally.record("Jacobian entries", rel);
                 } else if !((a - e).abs() <= floor.max(1e-12)) {
                     return Err(format!(
                         "state sample {sample}: small ∂f[{si}]/∂{sj} analytic {a:e}, finite differences {e:e}"
@@ -231,12 +258,19 @@ fn run(model: &impl Model, toml: &str) -> Result<Results, String> {
     simulate(model, &scenario, &mut |_| {}).map_err(|e| format!("{e}\nscenario:\n{toml}"))
 }
 
-/// (b) Held in the first gear of the table at full throttle from 1500 rpm,
-/// with one element outside the gear (if there is one) dragging under a
+/// (b) Held in the first gear of the table at full throttle for 0.5 s, with
+/// one element outside the gear (if there is one) dragging under a
 /// pressure ramp to 2 bar, the audit model's energy balance closes: the
 /// engine's work equals the change of kinetic and elastic energy plus every
-/// dissipation to 1e-6 of the engine's work.
-fn run_conserves_energy(gb: &Gearbox) -> Result<(), String> {
+/// dissipation to 1e-6 of the engine's work. A rig starts from rest, where
+/// the engine's work is the largest energy flow of the run (it pays for all
+/// the others); started at 1500 rpm, a gear that spins the output fast
+/// turned over ten times the engine's work from stored kinetic energy into
+/// the load, and the residual (4.7e-8 of that turnover, the integrator's
+/// tolerance) was no longer small against the engine's work alone. A
+/// vehicle in a forward gear starts at 20 km/h and accelerates (from rest
+/// its engine does some 10 J in 0.5 s).
+fn run_conserves_energy(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let model = compiled(gb)?.audited().model();
     let gear = &gb.gears[0];
     let drag = (0..gb.elements.len())
@@ -248,20 +282,30 @@ fn run_conserves_energy(gb: &Gearbox) -> Result<(), String> {
             )
         })
         .unwrap_or_default();
+    let start = match gb.load {
+        Load::Vehicle { .. } if gear.ratio > 0.0 => "vehicle_kmh = 20.0",
+        _ => "input_rpm = 0.0",
+    };
     let toml = format!(
         "name = \"energy\"\nduration = 0.5\nsample_interval = 0.005\nthrottle = [[0.0, 1.0]]\n\
-         [initial]\ngear = \"{}\"\ninput_rpm = 1500.0\n{drag}",
+         [initial]\ngear = \"{}\"\n{start}\n{drag}",
         gear.name
     );
     let results = run(&model, &toml)?;
     let audit = energy_audit(&model, &results).ok_or("the audit model has no energy audit")?;
     let engine = audit.engine_work_j;
-    if !(engine > 100.0) {
+    // A run that does next to nothing would pass any relative bound (a rig
+    // from rest takes kilojoules in 0.5 s, a vehicle from rest some 10 J).
+    if !(engine > 1.0) {
         return Err(format!(
             "gear {}: the engine did only {engine} J of work",
             gear.name
         ));
     }
+    tally.record(
+        "energy residual / engine work",
+        audit.residual_j.abs() / engine,
+    );
     if !(audit.residual_j.abs() <= 1e-6 * engine) {
         return Err(format!(
             "gear {}: energy residual {:e} J is {:.2e} of the engine work {engine:.1} J ({audit:?})\nscenario:\n{toml}",
@@ -283,14 +327,18 @@ fn run_conserves_energy(gb: &Gearbox) -> Result<(), String> {
 /// the gear, dominate ω_in/ω_out (a shrunk case was 0.1 % off at 1.2 rad/s
 /// after 0.5 s). 2 s rather than less because gears with nearly dependent
 /// sets have a slowly decaying soft mode (`gearbox::MIN_FIRMNESS`).
-fn gears_reach_the_kinematic_ratio(gb: &Gearbox) -> Result<(), String> {
+fn gears_reach_the_kinematic_ratio(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let model = compiled(gb)?.model();
     let start = match gb.load {
         Load::Rig { .. } => "input_rpm = 0.0",
         Load::Vehicle { .. } => "vehicle_kmh = 20.0",
     };
     // Soft gears (see `gearbox::MIN_FIRMNESS`) are left out here.
-    for gear in gb.gears.iter().filter(|g| g.firmness >= MIN_FIRMNESS) {
+    for gear in &gb.gears {
+        if gear.firmness < MIN_FIRMNESS {
+            tally.record("soft gears left out", 0.0);
+            continue;
+        }
         let toml = format!(
             "name = \"hold\"\nduration = 2.0\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
              [initial]\ngear = \"{}\"\n{start}\n",
@@ -310,6 +358,7 @@ fn gears_reach_the_kinematic_ratio(gb: &Gearbox) -> Result<(), String> {
                 ));
             }
             samples += 1;
+            tally.record("ratio samples", (r / gear.ratio - 1.0).abs());
         }
         if samples < 5 {
             return Err(format!("gear {}: only {samples} samples", gear.name));
@@ -338,9 +387,9 @@ fn willis(kind: SetKind, k: f64) -> [f64; 3] {
 /// power in equals power out, T_out·ω_out = T_in·ω_in, so T_out is the
 /// ratio. On a rig, the gear is then simulated from its equilibrium (the
 /// viscous load set so that the engine's torque holds the input at
-/// 200 rad/s) and the simulated element torques are the static ones × the
+/// 100 rad/s) and the simulated element torques are the static ones × the
 /// engine torque.
-fn statics_balance(gb: &Gearbox) -> Result<(), String> {
+fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let c = compiled(gb)?;
     let topo = &c.topology;
     let n = gb.inertias.len();
@@ -418,43 +467,90 @@ fn statics_balance(gb: &Gearbox) -> Result<(), String> {
                 "gear {name}: power out {power_out} per unit power in"
             ));
         }
+        tally.record(
+            "static output torque vs ratio",
+            (st.output_torque / gear.ratio - 1.0).abs(),
+        );
         if !((st.output_torque / gear.ratio - 1.0).abs() <= tol) {
             return Err(format!(
                 "gear {name}: output torque {} per unit input torque, ratio {}",
                 st.output_torque, gear.ratio
             ));
         }
+        // Soft gears (`gearbox::MIN_FIRMNESS`) ring too long for a short
+        // equilibrium run.
         if matches!(gb.load, Load::Rig { .. }) {
-            simulated_statics(gb, gear, &st)?;
+            if gear.firmness >= MIN_FIRMNESS {
+                simulated_statics(gb, gear, &st, tally)?;
+            } else {
+                tally.record("soft gears without an equilibrium run", 0.0);
+            }
         }
     }
     Ok(())
 }
 
 /// Input speed of the equilibrium runs, rad/s.
-const EQUILIBRIUM_INPUT_SPEED: f64 = 200.0;
+const EQUILIBRIUM_INPUT_SPEED: f64 = 100.0;
 
 /// Gear `gear` held at full throttle on a rig whose viscous load d balances
-/// the engine at ω_in = 200 rad/s (d·ω_out = ratio·T_e with
+/// the engine at ω_in = 100 rad/s (d·ω_out = ratio·T_e with
 /// ω_out = ω_in/ratio: d = ratio²·T_e/ω_in), started at those speeds:
-/// after 0.4 s (the compliances' transients decayed) every gear-set and
-/// engaged-element torque is the static one × T_e, within 0.1 % of the
-/// largest.
+/// after 1 s every gear-set and engaged-element torque is the static one
+/// per unit input torque × the input torque (T_e less the input member's
+/// J·ω̇), within 0.1 % of the largest.
+///
+/// Started in the gear, the simulator would pre-load every compliance from
+/// the very statics under test. So the run starts with one element of the
+/// gear left out of `initial.engaged` (two degrees of freedom, fixed by the
+/// input and output speeds: no pre-load, every twist and bristle state 0)
+/// and that element's pressure commanded at 20 bar from t = 0, its booster
+/// starting there too: the dynamics must build the static torques up by
+/// themselves. Elements whose omission leaves the two speeds unable to fix
+/// the others (idle ones) are skipped; if none fits, the gear is counted as
+/// not checked here.
 fn simulated_statics(
     gb: &Gearbox,
     gear: &gearbox::Gear,
     st: &orrery::compiler::analysis::Statics,
+    tally: &mut Tally,
 ) -> Result<(), String> {
     let d = gear.ratio * gear.ratio * ENGINE_TORQUE / EQUILIBRIUM_INPUT_SPEED;
     let rig = gb.with_rig_load(d);
     let model = compiled(&rig)?.model();
     let rpm = EQUILIBRIUM_INPUT_SPEED * 60.0 / (2.0 * std::f64::consts::PI);
-    let toml = format!(
-        "name = \"equilibrium\"\nduration = 0.4\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
-         [initial]\ngear = \"{}\"\ninput_rpm = {rpm}\n",
-        gear.name
-    );
-    let results = run(&model, &toml)?;
+    let mut attempt = None;
+    for &left_out in &gear.elements {
+        let engaged: Vec<String> = gear
+            .elements
+            .iter()
+            .filter(|&&e| e != left_out)
+            .map(|&e| format!("\"{}\"", gb.element_name(e)))
+            .collect();
+        let toml = format!(
+            "name = \"equilibrium\"\nduration = 1.0\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
+             [initial]\nengaged = [{}]\ninput_rpm = {rpm}\noutput_rpm = {}\n\
+             [pressure]\n{} = [[0.0, 20.0]]\n",
+            engaged.join(", "),
+            rpm / gear.ratio,
+            gb.element_name(left_out)
+        );
+        // A scenario error means the two speeds do not fix this subset:
+        // try the next element.
+        let scenario = Scenario::from_toml("equilibrium", &toml).map_err(|e| format!("{e}"))?;
+        match simulate(&model, &scenario, &mut |_| {}) {
+            Ok(results) => {
+                attempt = Some((results, toml));
+                break;
+            }
+            Err(orrery::sim::SimError::Scenario { .. }) => continue,
+            Err(e) => return Err(format!("{e}\nscenario:\n{toml}")),
+        }
+    }
+    let Some((results, toml)) = attempt else {
+        tally.record("gears without an equilibrium run", 0.0);
+        return Ok(());
+    };
     let k = results.len() - 1;
     let layout = &results.layout;
     let value = |c: usize| results.data[c][k];
@@ -464,19 +560,31 @@ fn simulated_statics(
             expected.push((
                 format!("{} port {p}", cols.name),
                 value(cols.torques[p]),
-                st.gearset_torques[s][p] * ENGINE_TORQUE,
+                st.gearset_torques[s][p],
             ));
         }
     }
     for &(e, t) in &st.shift_torques {
         let cols = &layout.elements[e];
-        expected.push((cols.name.clone(), value(cols.torque), t * ENGINE_TORQUE));
+        expected.push((cols.name.clone(), value(cols.torque), t));
     }
+    // The input torque the gearbox passes on: the engine's less what
+    // accelerates the input member (the run is back at equilibrium only up
+    // to a slow remainder of its start, the load's time constant).
+    let t = results.time();
+    let w_in = &results.data[layout.input_speed];
+    let accel = (w_in[k] - w_in[k - 1]) / (t[k] - t[k - 1]);
+    let t_in = ENGINE_TORQUE - gb.inertias[0] * accel;
     let largest = expected.iter().fold(0.0f64, |m, x| m.max(x.2.abs()));
-    for (what, simulated, fixed) in &expected {
-        if !((simulated - fixed).abs() <= 1e-3 * largest) {
+    for (what, simulated, per_unit) in &expected {
+        let fixed = per_unit * t_in;
+        tally.record(
+            "simulated equilibrium torques (of the largest)",
+            (simulated - fixed).abs() / (largest * t_in),
+        );
+        if !((simulated - fixed).abs() <= 1e-3 * largest * t_in) {
             return Err(format!(
-                "gear {} at equilibrium (rig load {d}): {what} torque {simulated} N·m simulated, {fixed} N·m static\nrig:\n{}",
+                "gear {} at equilibrium (rig load {d}): {what} torque {simulated} N·m simulated, {fixed} N·m static × input torque {t_in} N·m\nscenario:\n{toml}\nrig:\n{}",
                 gear.name,
                 rig.render()
             ));

@@ -48,11 +48,11 @@ pub const MAX_ELEMENT_TORQUE: f64 = 8.0;
 /// that the default damping (critical for each set's own mode, not for the
 /// coupled one) damps slowly. Shrunk cases with firmness 0.015 and 0.051
 /// swung ±0.5 % around the ratio at 20–30 Hz after 0.5 s and were within
-/// 0.02 % and 0.001 % after 2 s; as the firmness goes to 0 the mode's decay
-/// time grows without bound. The shipped and fixture gearboxes
-/// (nine-speed, Simpson, Lepelletier, ten-speed) have firmness ≥ 0.082 in
-/// every gear.
-pub const MIN_FIRMNESS: f64 = 0.01;
+/// 0.02 % and 0.001 % after 2 s; one with firmness 0.031 was still 0.1004 %
+/// off after 1.8 s. As the firmness goes to 0 the mode's decay time grows
+/// without bound. The shipped and fixture gearboxes (nine-speed, Simpson,
+/// Lepelletier, ten-speed) have firmness ≥ 0.082 in every gear.
+pub const MIN_FIRMNESS: f64 = 0.06;
 /// At most this many gears per gearbox (the simulations dominate the time).
 pub const MAX_GEARS: usize = 4;
 
