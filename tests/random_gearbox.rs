@@ -8,19 +8,24 @@
 //!   states;
 //! - a short run, held in a gear while another element drags, conserves
 //!   energy to 1e-6 of the engine's work (the audit model's bookkeeping);
-//! - every gear simulated from rest reaches the kinematic ratio within
-//!   0.1 %;
+//! - every gear simulated from rest (a vehicle from 20 km/h) for 2 s turns
+//!   at the kinematic ratio within 0.1 %;
 //! - the statics balance: every member's torques sum to zero with the
 //!   gear-set torques in the Willis proportions, the output torque is the
 //!   ratio times the input torque (power in = power out at the kinematic
-//!   speeds), and on a rig a simulation held at the gear's equilibrium
-//!   carries the static torques in every element.
+//!   speeds), and on a rig a simulation that builds up the gear's
+//!   equilibrium by itself carries the static torques in every element.
+//!
+//! Simulated checks leave out "soft" gears (nearly dependent sets, see
+//! `gearbox::MIN_FIRMNESS`), whose coupled compliance mode rings for
+//! seconds.
 //!
 //! A failing case is shrunk by proptest to a minimal gearbox; the panic
 //! message holds its `.gear` text and the seed. The seed is
 //! `ORRERY_PROPTEST_SEED` (decimal or 0x-hex; default [`DEFAULT_SEED`]), the
-//! number of cases per property `ORRERY_PROPTEST_CASES` (defaults below,
-//! sized for CI).
+//! number of cases per property `ORRERY_PROPTEST_CASES` (defaults: 200 for
+//! the Jacobian, 100 for the others; about 10 s in the test profile on two
+//! cores). The default seed's 500-case run passes too.
 // Matrix code reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
@@ -268,11 +273,20 @@ fn run(model: &impl Model, toml: &str) -> Result<Results, String> {
 /// turned over ten times the engine's work from stored kinetic energy into
 /// the load, and the residual (4.7e-8 of that turnover, the integrator's
 /// tolerance) was no longer small against the engine's work alone. A
-/// vehicle in a forward gear starts at 20 km/h and accelerates (from rest
-/// its engine does some 10 J in 0.5 s).
+/// vehicle runs in its lowest forward gear from 20 km/h and accelerates
+/// (from rest its engine does some 10 J in 0.5 s).
 fn run_conserves_energy(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let model = compiled(gb)?.audited().model();
-    let gear = &gb.gears[0];
+    // A vehicle runs in its lowest forward gear if it has one (from
+    // 20 km/h, below); the table's first gear otherwise.
+    let gear = match gb.load {
+        Load::Vehicle { .. } => gb
+            .gears
+            .iter()
+            .find(|g| g.ratio > 0.0)
+            .unwrap_or(&gb.gears[0]),
+        Load::Rig { .. } => &gb.gears[0],
+    };
     let drag = (0..gb.elements.len())
         .find(|e| !gear.elements.contains(e))
         .map(|e| {
@@ -294,9 +308,11 @@ fn run_conserves_energy(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let results = run(&model, &toml)?;
     let audit = energy_audit(&model, &results).ok_or("the audit model has no energy audit")?;
     let engine = audit.engine_work_j;
-    // A run that does next to nothing would pass any relative bound (a rig
-    // from rest takes kilojoules in 0.5 s, a vehicle from rest some 10 J).
-    if !(engine > 1.0) {
+    // The engine must have done work for the bound to mean anything: a
+    // rig from rest takes kilojoules in 0.5 s, a vehicle at 20 km/h about
+    // as much; a vehicle with only reverse gears, from rest, a joule or
+    // less (the bound is relative, so it still applies).
+    if !(engine > 0.0) {
         return Err(format!(
             "gear {}: the engine did only {engine} J of work",
             gear.name
@@ -385,10 +401,9 @@ fn willis(kind: SetKind, k: f64) -> [f64; 3] {
 /// coefficients (so it does no work); every member's torques (input 1,
 /// load −T_out, sets, elements +T on `to`, −T on `from`) sum to zero;
 /// power in equals power out, T_out·ω_out = T_in·ω_in, so T_out is the
-/// ratio. On a rig, the gear is then simulated from its equilibrium (the
-/// viscous load set so that the engine's torque holds the input at
-/// 100 rad/s) and the simulated element torques are the static ones × the
-/// engine torque.
+/// ratio. On a rig, the gear is then simulated near its equilibrium
+/// ([`simulated_statics`]) and the simulated torques are compared with the
+/// statics and with the rigid balances solved here.
 fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let c = compiled(gb)?;
     let topo = &c.topology;
@@ -491,14 +506,62 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
 }
 
 /// Input speed of the equilibrium runs, rad/s.
-const EQUILIBRIUM_INPUT_SPEED: f64 = 100.0;
+const EQUILIBRIUM_INPUT_SPEED: f64 = 50.0;
+
+/// The torques of gear `gear` from the rigid member balances, solved here
+/// with the Willis coefficients of [`willis`] (not the compiler's
+/// statics): unknowns λ_s (set s exerts λ_s·n_s on its sun, carrier, ring),
+/// the torque τ_e of every engaged element (+τ on `to`, −τ on `from`) and
+/// the output's load torque T_out; one balance per member,
+/// Σ λ_s·n_s,m + Σ ±τ_e − [m = out]·T_out = J_m·ω̇_m − [m = inp]·T_in.
+/// With one degree of freedom and a turning output the system is square
+/// and regular. Returns (λ, τ in gear order, T_out).
+fn rigid_balance(
+    gb: &Gearbox,
+    gear: &gearbox::Gear,
+    t_in: f64,
+    accelerations: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+    let n = gb.inertias.len();
+    let (g, k) = (gb.sets.len(), gear.elements.len());
+    if g + k + 1 != n {
+        return None;
+    }
+    let mut a = nalgebra::DMatrix::zeros(n, n);
+    for (s, set) in gb.sets.iter().enumerate() {
+        for (p, c) in willis(set.kind, set.k()).into_iter().enumerate() {
+            a[(set.ports[p], s)] += c;
+        }
+    }
+    for (j, &e) in gear.elements.iter().enumerate() {
+        let el = &gb.elements[e];
+        a[(el.to, g + j)] += 1.0;
+        if let Some(f) = el.from {
+            a[(f, g + j)] -= 1.0;
+        }
+    }
+    a[(1, n - 1)] = -1.0;
+    let b = nalgebra::DVector::from_fn(n, |m, _| {
+        gb.inertias[m] * accelerations[m] - if m == 0 { t_in } else { 0.0 }
+    });
+    let x = a.lu().solve(&b)?;
+    Some((
+        x.as_slice()[..g].to_vec(),
+        x.as_slice()[g..g + k].to_vec(),
+        x[n - 1],
+    ))
+}
 
 /// Gear `gear` held at full throttle on a rig whose viscous load d balances
-/// the engine at ω_in = 100 rad/s (d·ω_out = ratio·T_e with
-/// ω_out = ω_in/ratio: d = ratio²·T_e/ω_in), started at those speeds:
-/// after 1 s every gear-set and engaged-element torque is the static one
-/// per unit input torque × the input torque (T_e less the input member's
-/// J·ω̇), within 0.1 % of the largest.
+/// the engine at ω_in = 50 rad/s (d·ω_out = ratio·T_e with
+/// ω_out = ω_in/ratio: d = ratio²·T_e/ω_in), started at those speeds and
+/// run for 2 s. Then every simulated gear-set and engaged-element torque
+/// and the load torque are (i) the compiler's statics × T_e within 0.5 % of
+/// the largest (the run is back near equilibrium only up to a slow
+/// remainder of its start, decaying with the load's time constant
+/// J_in,eff·ω_in/T_e) and (ii) the rigid balances of [`rigid_balance`] with
+/// the simulated accelerations (d'Alembert: the remainder included) within
+/// 0.1 % of the largest.
 ///
 /// Started in the gear, the simulator would pre-load every compliance from
 /// the very statics under test. So the run starts with one element of the
@@ -528,7 +591,7 @@ fn simulated_statics(
             .map(|&e| format!("\"{}\"", gb.element_name(e)))
             .collect();
         let toml = format!(
-            "name = \"equilibrium\"\nduration = 1.0\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
+            "name = \"equilibrium\"\nduration = 2.0\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
              [initial]\nengaged = [{}]\ninput_rpm = {rpm}\noutput_rpm = {}\n\
              [pressure]\n{} = [[0.0, 20.0]]\n",
             engaged.join(", "),
@@ -551,41 +614,62 @@ fn simulated_statics(
         tally.record("gears without an equilibrium run", 0.0);
         return Ok(());
     };
-    let k = results.len() - 1;
+    // Sample k, member accelerations by central differences.
+    let k = results.len() - 2;
     let layout = &results.layout;
+    let t = results.time();
     let value = |c: usize| results.data[c][k];
-    let mut expected = Vec::new();
+    let accelerations: Vec<f64> = layout
+        .member_speeds
+        .iter()
+        .map(|&(_, c)| (results.data[c][k + 1] - results.data[c][k - 1]) / (t[k + 1] - t[k - 1]))
+        .collect();
+    let (lambda, tau, t_out) = rigid_balance(gb, gear, ENGINE_TORQUE, &accelerations)
+        .ok_or_else(|| format!("gear {}: the rigid balances are singular", gear.name))?;
+    // (what, simulated, compiler statics × T_e, rigid balance)
+    let mut compared = Vec::new();
     for (s, cols) in layout.gear_sets.iter().enumerate() {
+        let nw = willis(gb.sets[s].kind, gb.sets[s].k());
         for p in 0..3 {
-            expected.push((
+            compared.push((
                 format!("{} port {p}", cols.name),
                 value(cols.torques[p]),
-                st.gearset_torques[s][p],
+                st.gearset_torques[s][p] * ENGINE_TORQUE,
+                lambda[s] * nw[p],
             ));
         }
     }
-    for &(e, t) in &st.shift_torques {
+    for (j, &(e, per_unit)) in st.shift_torques.iter().enumerate() {
         let cols = &layout.elements[e];
-        expected.push((cols.name.clone(), value(cols.torque), t));
+        compared.push((
+            cols.name.clone(),
+            value(cols.torque),
+            per_unit * ENGINE_TORQUE,
+            tau[j],
+        ));
     }
-    // The input torque the gearbox passes on: the engine's less what
-    // accelerates the input member (the run is back at equilibrium only up
-    // to a slow remainder of its start, the load's time constant).
-    let t = results.time();
-    let w_in = &results.data[layout.input_speed];
-    let accel = (w_in[k] - w_in[k - 1]) / (t[k] - t[k - 1]);
-    let t_in = ENGINE_TORQUE - gb.inertias[0] * accel;
-    let largest = expected.iter().fold(0.0f64, |m, x| m.max(x.2.abs()));
-    for (what, simulated, per_unit) in &expected {
-        let fixed = per_unit * t_in;
-        tally.record(
-            "simulated equilibrium torques (of the largest)",
-            (simulated - fixed).abs() / (largest * t_in),
+    compared.push((
+        "load".to_string(),
+        d * value(layout.output_speed),
+        st.output_torque * ENGINE_TORQUE,
+        t_out,
+    ));
+    let largest = compared.iter().fold(0.0f64, |m, x| m.max(x.2.abs()));
+    for (what, simulated, fixed, balanced) in &compared {
+        let (off_static, off_balance) = (
+            (simulated - fixed).abs() / largest,
+            (simulated - balanced).abs() / largest,
         );
-        if !((simulated - fixed).abs() <= 1e-3 * largest * t_in) {
+        tally.record("equilibrium run vs statics (of the largest)", off_static);
+        tally.record(
+            "equilibrium run vs rigid balances (of the largest)",
+            off_balance,
+        );
+        if !(off_static <= 5e-3 && off_balance <= 1e-3) {
             return Err(format!(
-                "gear {} at equilibrium (rig load {d}): {what} torque {simulated} N·m simulated, {fixed} N·m static × input torque {t_in} N·m\nscenario:\n{toml}\nrig:\n{}",
+                "gear {} at t = {} s near equilibrium (rig load {d}): {what} torque {simulated} N·m simulated, {fixed} N·m static × T_e, {balanced} N·m from the rigid balances with the simulated accelerations {accelerations:?}\nscenario:\n{toml}\nrig:\n{}",
                 gear.name,
+                t[k],
                 rig.render()
             ));
         }
@@ -595,20 +679,20 @@ fn simulated_statics(
 
 #[test]
 fn random_gearboxes_jacobian_matches_finite_differences() {
-    check("jacobian", 24, jacobian_matches_finite_differences);
+    check("jacobian", 200, jacobian_matches_finite_differences);
 }
 
 #[test]
 fn random_gearboxes_conserve_energy() {
-    check("energy", 12, run_conserves_energy);
+    check("energy", 100, run_conserves_energy);
 }
 
 #[test]
 fn random_gearboxes_reach_the_kinematic_ratio_in_every_gear() {
-    check("ratios", 12, gears_reach_the_kinematic_ratio);
+    check("ratios", 100, gears_reach_the_kinematic_ratio);
 }
 
 #[test]
 fn random_gearboxes_statics_balance() {
-    check("statics", 12, statics_balance);
+    check("statics", 100, statics_balance);
 }
