@@ -158,18 +158,30 @@ fn check(
     }
 }
 
+/// `deviation ≤ bound`, false for NaN (so a NaN fails a check).
+fn within(deviation: f64, bound: f64) -> bool {
+    deviation <= bound
+}
+
 fn compiled(gb: &Gearbox) -> Result<orrery::compiler::Compiled, String> {
     let text = gb.render();
     compile_str(&text).map_err(|d| format!("does not compile:\n{}", d.render("random.gear", &text)))
 }
 
 /// A typical magnitude of each kind of state: finite-difference steps are
-/// taken relative to it (as in tests/jacobian.rs).
+/// taken relative to it (as in tests/jacobian.rs, but for the friction
+/// state). The rhs is affine in a LuGre state z (ż = ω_slip − σ0·|ω_slip|/μ·z,
+/// μ_f = σ0·z + σ1·ż), so a larger step costs no truncation error and
+/// saves round-off: at a random state with slip of hundreds of rad/s the
+/// member accelerations reach 1e6–1e7 rad/s², and with tests/jacobian.rs's
+/// step (1e-9) their round-off over 2h put the differences 1.24e-6 off a
+/// correct analytic entry (seed 0x1; plain central differences at 1e-8
+/// agreed to 4e-8).
 fn typical_scale(kind: StateKind) -> f64 {
     match kind {
         StateKind::MemberSpeed => 100.0,
         StateKind::GearSetTwist => 1e-3,
-        StateKind::FrictionState => 1e-5,
+        StateKind::FrictionState => 1e-4,
         StateKind::Pressure => 1e6,
         StateKind::ShaftTwist => 0.1,
         StateKind::WheelSpeed => 50.0,
@@ -189,7 +201,7 @@ fn jacobian_matches_finite_differences(gb: &Gearbox, tally: &mut Tally) -> Resul
     let n = d.n();
     let kinds: Vec<StateKind> = d.states.iter().map(|s| s.kind).collect();
     let mut rng = Rng::new(gb.state_seed);
-    let mut compared = 0usize;
+    let (mut compared, mut skipped) = (0usize, 0usize);
     for sample in 0..3 {
         // States from the shared generator; inputs held (du/dt = 0) with
         // pressures within the 20 bar maximum, like tests/ten_speed.rs.
@@ -211,7 +223,9 @@ fn jacobian_matches_finite_differences(gb: &Gearbox, tally: &mut Tally) -> Resul
         };
         let mut jac = vec![f64::NAN; n * n];
         model.jacobian(t, &x, &u, &du, &mut jac);
+        // Richardson estimates at the step h and at h/4.
         let mut fd = vec![0.0; n * n];
+        let mut fd_fine = vec![0.0; n * n];
         for j in 0..n {
             let h = 1e-4 * typical_scale(kinds[j]);
             let central = |h: f64| {
@@ -224,26 +238,74 @@ fn jacobian_matches_finite_differences(gb: &Gearbox, tally: &mut Tally) -> Resul
                     .collect::<Vec<_>>()
             };
             let (d1, d2) = (central(h), central(h / 2.0));
+            let (d4, d8) = (central(h / 4.0), central(h / 8.0));
             for i in 0..n {
                 fd[i * n + j] = (4.0 * d2[i] - d1[i]) / 3.0;
+                fd_fine[i * n + j] = (4.0 * d8[i] - d4[i]) / 3.0;
             }
         }
         for i in 0..n {
             let row = &jac[i * n..(i + 1) * n];
             let floor = 1e-6 * row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for j in 0..n {
-                let (a, e) = (jac[i * n + j], fd[i * n + j]);
+                let (a, e, e_fine) = (jac[i * n + j], fd[i * n + j], fd_fine[i * n + j]);
                 let (si, sj) = (&d.states[i].name, &d.states[j].name);
+                // The model has kinks by design (|ω_slip|, the clamp force's
+                // max(·, 0), the tire's max(|v|, v_min); ARCHITECTURE.md) and
+                // C¹ friction tables (pchip, second derivative jumps at the
+                // knots). A step that straddles one leaves the differences
+                // off by O(h), and then the two step sizes disagree with each
+                // other: such an entry is counted, not judged (seen at a slip
+                // 2.8e-3 rad/s from the curve's knot at 2 rad/s and at a
+                // vehicle speed 5e-4 m/s below v_min). Where the differences
+                // agree with each other, the analytic entry must agree with
+                // them.
+                let unresolved = |tol: f64| !within((e - e_fine).abs(), tol);
                 if a.abs() >= floor && floor > 0.0 {
-                    let rel = (a - e).abs() / a.abs();
-                    if !(rel <= 1e-6) {
+                    let mut rel = (a - e).abs() / a.abs();
+                    if !within(rel, 1e-6) && within((a - e_fine).abs() / a.abs(), 1e-6) {
+                        rel = (a - e_fine).abs() / a.abs();
+                    }
+                    if !within(rel, 1e-6) && unresolved(1e-6 * a.abs()) {
+                        tally.record(
+                            "Jacobian entries at a kink within the step (not judged)",
+                            0.0,
+                        );
+                        skipped += 1;
+                        continue;
+                    }
+                    if !within(rel, 1e-6) {
+                        // Plain central differences at halving steps show
+                        // whether the differences converge (to what).
+                        let steps: Vec<String> = (0..6)
+                            .map(|q| {
+                                let h = 1e-3 * typical_scale(kinds[j]) / f64::from(1u32 << q);
+                                let (mut xp, mut xm) = (x.clone(), x.clone());
+                                xp[j] += h;
+                                xm[j] -= h;
+                                let (fp, fm) = (f(&xp), f(&xm));
+                                format!("h {h:.1e}: {:e}", (fp[i] - fm[i]) / (2.0 * h))
+                            })
+                            .collect();
                         return Err(format!(
-                            "state sample {sample}: ∂f[{si}]/∂{sj} analytic {a:e}, finite differences {e:e} (relative {rel:.2e})"
+                            "state sample {sample} (state seed {:#x}): ∂f[{si}]/∂{sj} analytic {a:e}, finite differences {e:e} (relative {rel:.2e}); central differences {}\nstate {x:?}\ninputs {u:?}, t = {t}",
+                            gb.state_seed,
+                            steps.join(", ")
                         ));
                     }
                     compared += 1;
                     tally.record("Jacobian entries", rel);
-                } else if !((a - e).abs() <= floor.max(1e-12)) {
+                } else if !within((a - e).abs(), floor.max(1e-12))
+                    && !within((a - e_fine).abs(), floor.max(1e-12))
+                {
+                    if unresolved(floor.max(1e-12)) {
+                        tally.record(
+                            "Jacobian entries at a kink within the step (not judged)",
+                            0.0,
+                        );
+                        skipped += 1;
+                        continue;
+                    }
                     return Err(format!(
                         "state sample {sample}: small ∂f[{si}]/∂{sj} analytic {a:e}, finite differences {e:e}"
                     ));
@@ -251,8 +313,10 @@ fn jacobian_matches_finite_differences(gb: &Gearbox, tally: &mut Tally) -> Resul
             }
         }
     }
-    if compared < 3 * n {
-        return Err(format!("only {compared} entries compared for {n} states"));
+    if compared < 3 * n || skipped * 10 > compared {
+        return Err(format!(
+            "only {compared} entries compared ({skipped} at kinks) for {n} states"
+        ));
     }
     Ok(())
 }
@@ -312,7 +376,7 @@ fn run_conserves_energy(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     // rig from rest takes kilojoules in 0.5 s, a vehicle at 20 km/h about
     // as much; a vehicle with only reverse gears, from rest, a joule or
     // less (the bound is relative, so it still applies).
-    if !(engine > 0.0) {
+    if engine.is_nan() || engine <= 0.0 {
         return Err(format!(
             "gear {}: the engine did only {engine} J of work",
             gear.name
@@ -322,7 +386,7 @@ fn run_conserves_energy(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
         "energy residual / engine work",
         audit.residual_j.abs() / engine,
     );
-    if !(audit.residual_j.abs() <= 1e-6 * engine) {
+    if !within(audit.residual_j.abs(), 1e-6 * engine) {
         return Err(format!(
             "gear {}: energy residual {:e} J is {:.2e} of the engine work {engine:.1} J ({audit:?})\nscenario:\n{toml}",
             gear.name,
@@ -367,7 +431,7 @@ fn gears_reach_the_kinematic_ratio(gb: &Gearbox, tally: &mut Tally) -> Result<()
         let mut samples = 0;
         for k in (0..t.len()).filter(|&k| t[k] >= 1.8) {
             let r = w_in[k] / w_out[k];
-            if !((r / gear.ratio - 1.0).abs() <= 1e-3) {
+            if !within((r / gear.ratio - 1.0).abs(), 1e-3) {
                 return Err(format!(
                     "gear {}: ω_in/ω_out = {r} at t = {} s ({} / {} rad/s), kinematic ratio {} (firmness {:.4})",
                     gear.name, t[k], w_in[k], w_out[k], gear.ratio, gear.firmness
@@ -421,7 +485,7 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
         for (s, set) in gb.sets.iter().enumerate() {
             let nw = willis(set.kind, set.k());
             let residual: f64 = (0..3).map(|p| nw[p] * speeds[set.ports[p]]).sum();
-            if !(residual.abs() <= tol * scale * (2.0 + set.k())) {
+            if !within(residual.abs(), tol * scale * (2.0 + set.k())) {
                 return Err(format!(
                     "gear {name}: G{} Willis residual {residual:e} at the kinematic speeds {speeds:?}",
                     s + 1
@@ -431,7 +495,7 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
             let lambda = t[0];
             let tscale = t.iter().fold(1.0f64, |m, x| m.max(x.abs()));
             for p in 0..3 {
-                if !((t[p] - lambda * nw[p]).abs() <= tol * tscale) {
+                if !within((t[p] - lambda * nw[p]).abs(), tol * tscale) {
                     return Err(format!(
                         "gear {name}: G{} torques {t:?} not in the Willis proportions {nw:?}",
                         s + 1
@@ -454,7 +518,7 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
                 balance[f] -= t;
             }
             let slip = el.from.map_or(0.0, |f| speeds[f]) - speeds[el.to];
-            if !(slip.abs() <= tol * scale) {
+            if !within(slip.abs(), tol * scale) {
                 return Err(format!(
                     "gear {name}: engaged {} slips at {slip:e} in the kinematics",
                     gb.element_name(e)
@@ -468,7 +532,7 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
             .chain(st.shift_torques.iter().map(|t| &t.1))
             .fold(1.0f64, |m, x| m.max(x.abs()));
         for (m, b) in balance.iter().enumerate() {
-            if !(b.abs() <= tol * bscale) {
+            if !within(b.abs(), tol * bscale) {
                 return Err(format!(
                     "gear {name}: the torques on member {} do not balance: {b:e} ({st:?})",
                     gearbox::member_name(m)
@@ -477,7 +541,7 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
         }
         // Power: T_in·ω_in = T_out·ω_out, with T_in = 1 and ω_in = 1.
         let power_out = st.output_torque * speeds[1];
-        if !((power_out - 1.0).abs() <= tol) {
+        if !within((power_out - 1.0).abs(), tol) {
             return Err(format!(
                 "gear {name}: power out {power_out} per unit power in"
             ));
@@ -486,7 +550,7 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
             "static output torque vs ratio",
             (st.output_torque / gear.ratio - 1.0).abs(),
         );
-        if !((st.output_torque / gear.ratio - 1.0).abs() <= tol) {
+        if !within((st.output_torque / gear.ratio - 1.0).abs(), tol) {
             return Err(format!(
                 "gear {name}: output torque {} per unit input torque, ratio {}",
                 st.output_torque, gear.ratio
@@ -665,7 +729,7 @@ fn simulated_statics(
             "equilibrium run vs rigid balances (of the largest)",
             off_balance,
         );
-        if !(off_static <= 5e-3 && off_balance <= 1e-3) {
+        if !(within(off_static, 5e-3) && within(off_balance, 1e-3)) {
             return Err(format!(
                 "gear {} at t = {} s near equilibrium (rig load {d}): {what} torque {simulated} N·m simulated, {fixed} N·m static × T_e, {balanced} N·m from the rigid balances with the simulated accelerations {accelerations:?}\nscenario:\n{toml}\nrig:\n{}",
                 gear.name,
