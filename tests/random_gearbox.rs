@@ -339,6 +339,13 @@ fn run(model: &impl Model, toml: &str) -> Result<Results, String> {
 /// tolerance) was no longer small against the engine's work alone. A
 /// vehicle runs in its lowest forward gear from 20 km/h and accelerates
 /// (from rest its engine does some 10 J in 0.5 s).
+///
+/// The bookkeeping is exact; the residual is the integrator's error, and
+/// it scales with the tolerance: a case whose drag brake stalls the box
+/// (seed 0x1) left 8.5e-7 of the engine's work at the simulator's default
+/// rtol = atol = 1e-6, 9.6e-8 at 1e-7 and 8.1e-9 at 1e-8. The run uses
+/// 1e-7, so the bound of 1e-6 tests the conservation, not the default
+/// tolerance.
 fn run_conserves_energy(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     let model = compiled(gb)?.audited().model();
     // A vehicle runs in its lowest forward gear if it has one (from
@@ -366,6 +373,7 @@ fn run_conserves_energy(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
     };
     let toml = format!(
         "name = \"energy\"\nduration = 0.5\nsample_interval = 0.005\nthrottle = [[0.0, 1.0]]\n\
+         [solver]\nrtol = 1e-7\natol = 1e-7\n\
          [initial]\ngear = \"{}\"\n{start}\n{drag}",
         gear.name
     );
