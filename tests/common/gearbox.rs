@@ -37,21 +37,24 @@ pub const RATIO_RANGE: (f64, f64) = (0.2, 10.0);
 /// input torque (statics) are left out: with [`ENGINE_TORQUE`] the element
 /// would reach its declared capacity (μ 0.10 at rest, 20 bar on a
 /// 0.01 m² piston less the 1000 N spring, 4–8 plates of radius 0.08–0.12 m:
-/// ≥ 608 N·m ≈ 10 × 60 N·m) and slip, which is physics, not an error.
+/// ≥ 608 N·m ≈ 10 × 60 N·m) and slip, which is physics, not an error; 8
+/// leaves at least a fifth of the capacity for the dynamic torques of a run
+/// from rest.
 pub const MAX_ELEMENT_TORQUE: f64 = 8.0;
 /// Gears whose [`constraint_firmness`] is below this are not expected to
-/// settle to their ratio within 0.1 % in the 2 s simulation of
-/// `tests/random_gearbox.rs` (they are still in the table and checked by
-/// every other property). In such a gear sets nearly repeat each other's
-/// constraint, so the small twist rates of their compliances move internal
-/// members far off the rigid motion: a soft mode (stiffness ≈ c·firmness²)
-/// that the default damping (critical for each set's own mode, not for the
-/// coupled one) damps slowly. Shrunk cases with firmness 0.015 and 0.051
-/// swung ±0.5 % around the ratio at 20–30 Hz after 0.5 s and were within
-/// 0.02 % and 0.001 % after 2 s; one with firmness 0.031 was still 0.1004 %
-/// off after 1.8 s. As the firmness goes to 0 the mode's decay time grows
-/// without bound. The shipped and fixture gearboxes (nine-speed, Simpson,
-/// Lepelletier, ten-speed) have firmness ≥ 0.082 in every gear.
+/// settle within 2 s, and `tests/random_gearbox.rs` leaves them out of its
+/// two simulated checks (ratio, equilibrium torques); they stay in the
+/// table for the Jacobian, energy and analytic statics. In such a gear sets
+/// nearly repeat each other's constraint, so the small twist rates of their
+/// compliances move internal members far off the rigid motion: a soft mode
+/// (stiffness ≈ c·firmness²) that the default damping (critical for each
+/// set's own mode, not for the coupled one) damps slowly. Shrunk cases with
+/// firmness 0.015 and 0.051 swung ±0.5 % around the ratio at 20–30 Hz after
+/// 0.5 s and were within 0.02 % and 0.001 % after 2 s; one with firmness
+/// 0.031 was still 0.1004 % off after 1.8 s. As the firmness goes to 0 the
+/// mode's decay time grows without bound. The shipped and fixture gearboxes
+/// (nine-speed, Simpson, Lepelletier, ten-speed) have firmness ≥ 0.082 in
+/// every gear.
 pub const MIN_FIRMNESS: f64 = 0.06;
 /// At most this many gears per gearbox (the simulations dominate the time).
 pub const MAX_GEARS: usize = 4;
