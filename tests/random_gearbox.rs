@@ -579,6 +579,8 @@ fn statics_balance(gb: &Gearbox, tally: &mut Tally) -> Result<(), String> {
 
 /// Input speed of the equilibrium runs, rad/s.
 const EQUILIBRIUM_INPUT_SPEED: f64 = 50.0;
+/// The window at the end of an equilibrium run whose means are compared, s.
+const WINDOW: f64 = 0.2;
 
 /// The torques of gear `gear` from the rigid member balances, solved here
 /// with the Willis coefficients of [`willis`] (not the compiler's
@@ -627,13 +629,13 @@ fn rigid_balance(
 /// Gear `gear` held at full throttle on a rig whose viscous load d balances
 /// the engine at ω_in = 50 rad/s (d·ω_out = ratio·T_e with
 /// ω_out = ω_in/ratio: d = ratio²·T_e/ω_in), started at those speeds and
-/// run for 2 s. Then every simulated gear-set and engaged-element torque
-/// and the load torque are (i) the compiler's statics × T_e within 0.5 % of
-/// the largest (the run is back near equilibrium only up to a slow
+/// run for 2 s. Then the means over the last 0.2 s of every simulated
+/// gear-set and engaged-element torque and of the load torque are (i) the
+/// compiler's statics × T_e within 0.2 % of the largest (the run is back near equilibrium only up to a slow
 /// remainder of its start, decaying with the load's time constant
 /// J_in,eff·ω_in/T_e) and (ii) the rigid balances of [`rigid_balance`] with
-/// the simulated accelerations (d'Alembert: the remainder included) within
-/// 0.1 % of the largest.
+/// the simulated mean accelerations (d'Alembert: the remainder included)
+/// within 1e-5 of the largest.
 ///
 /// Started in the gear, the simulator would pre-load every compliance from
 /// the very statics under test. So the run starts with one element of the
@@ -663,7 +665,7 @@ fn simulated_statics(
             .map(|&e| format!("\"{}\"", gb.element_name(e)))
             .collect();
         let toml = format!(
-            "name = \"equilibrium\"\nduration = 2.0\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
+            "name = \"equilibrium\"\nduration = 2.0\nsample_interval = 0.001\nthrottle = [[0.0, 1.0]]\n\
              [initial]\nengaged = [{}]\ninput_rpm = {rpm}\noutput_rpm = {}\n\
              [pressure]\n{} = [[0.0, 20.0]]\n",
             engaged.join(", "),
@@ -686,15 +688,28 @@ fn simulated_statics(
         tally.record("gears without an equilibrium run", 0.0);
         return Ok(());
     };
-    // Sample k, member accelerations by central differences.
-    let k = results.len() - 2;
+    // Means over the last 0.2 s (trapezoids over 1 ms samples): the
+    // balances are linear in torques and accelerations, so they hold for
+    // the means as for every instant, while a compliance mode still ringing
+    // at tens of Hz (a gear just above `gearbox::MIN_FIRMNESS`: ±0.5 % of
+    // the torques at t = 2 s, seed 0x3) averages out of the comparison
+    // with the statics. Mean accelerations are Δω over the window.
     let layout = &results.layout;
     let t = results.time();
-    let value = |c: usize| results.data[c][k];
+    let k1 = results.len() - 1;
+    let k0 = (0..=k1).find(|&k| t[k] >= t[k1] - WINDOW).unwrap_or(0);
+    let span = t[k1] - t[k0];
+    let value = |c: usize| {
+        let x = &results.data[c];
+        (k0..k1)
+            .map(|k| 0.5 * (x[k] + x[k + 1]) * (t[k + 1] - t[k]))
+            .sum::<f64>()
+            / span
+    };
     let accelerations: Vec<f64> = layout
         .member_speeds
         .iter()
-        .map(|&(_, c)| (results.data[c][k + 1] - results.data[c][k - 1]) / (t[k + 1] - t[k - 1]))
+        .map(|&(_, c)| (results.data[c][k1] - results.data[c][k0]) / span)
         .collect();
     let (lambda, tau, t_out) = rigid_balance(gb, gear, ENGINE_TORQUE, &accelerations)
         .ok_or_else(|| format!("gear {}: the rigid balances are singular", gear.name))?;
@@ -737,11 +752,12 @@ fn simulated_statics(
             "equilibrium run vs rigid balances (of the largest)",
             off_balance,
         );
-        if !(within(off_static, 5e-3) && within(off_balance, 1e-3)) {
+        if !(within(off_static, 2e-3) && within(off_balance, 1e-5)) {
             return Err(format!(
-                "gear {} at t = {} s near equilibrium (rig load {d}): {what} torque {simulated} N·m simulated, {fixed} N·m static × T_e, {balanced} N·m from the rigid balances with the simulated accelerations {accelerations:?}\nscenario:\n{toml}\nrig:\n{}",
+                "gear {} over [{}, {}] s near equilibrium (rig load {d}): {what} mean torque {simulated} N·m simulated, {fixed} N·m static × T_e, {balanced} N·m from the rigid balances with the simulated accelerations {accelerations:?}\nscenario:\n{toml}\nrig:\n{}",
                 gear.name,
-                t[k],
+                t[k0],
+                t[k1],
                 rig.render()
             ));
         }
