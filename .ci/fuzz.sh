@@ -32,8 +32,14 @@ if [ "$(cargo fuzz --version 2>/dev/null | awk '{print $2}')" != "$CARGO_FUZZ_VE
 fi
 echo "== $(cargo +nightly --version); cargo-fuzz $(cargo fuzz --version | awk '{print $2}')"
 
-echo "== cargo +nightly fuzz build (every target)"
-cargo +nightly fuzz build || fail "the fuzz targets do not build"
+# Release with debug assertions and the address sanitizer (cargo-fuzz's
+# defaults); 16 codegen units instead of 1 make the first build several
+# minutes shorter for slightly slower executions. The binaries are run
+# directly: `cargo fuzz run` would rebuild them with its default flags.
+echo "== cargo +nightly fuzz build --codegen-units 16 (every target)"
+cargo +nightly fuzz build --codegen-units 16 || fail "the fuzz targets do not build"
+host="$(rustc +nightly -vV | sed -n 's/^host: //p')"
+bin="fuzz/target/$host/release"
 
 work="$(mktemp -d "${TMPDIR:-/tmp}/orrery-fuzz.XXXXXX")"
 failed=()
@@ -44,7 +50,8 @@ for t in "${TARGETS[@]}"; do
     echo "== fuzz $t for ${SECONDS_PER_TARGET} s ($(ls "$work/$t/corpus" | wc -l) seed inputs)"
     # -timeout: one input running longer than 20 s is a failure (a hang);
     # -rss_limit_mb: libFuzzer's default, written out.
-    if ! cargo +nightly fuzz run "$t" "$work/$t/corpus" -- \
+    [ -x "$bin/$t" ] || fail "no binary $bin/$t for target $t"
+    if ! "$bin/$t" "$work/$t/corpus" \
         -max_total_time="$SECONDS_PER_TARGET" -timeout=20 -rss_limit_mb=2048 \
         -artifact_prefix="$work/$t/artifacts/" -print_final_stats=1 \
         >"$work/$t/log" 2>&1; then
@@ -52,7 +59,7 @@ for t in "${TARGETS[@]}"; do
         echo "FUZZ FAILED: target $t; crashing input(s):" >&2
         for a in "$work/$t/artifacts/"*; do
             [ -e "$a" ] || continue
-            echo "  $a (base64 below; reproduce: cargo +nightly fuzz run $t <file>)" >&2
+            echo "  $a (base64 below; reproduce: $bin/$t <file>)" >&2
             base64 "$a" | head -c 20000 >&2
             echo >&2
         done

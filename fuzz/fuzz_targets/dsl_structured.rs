@@ -2,11 +2,13 @@
 //! from valid building blocks (members, gear sets, frictions, clutches,
 //! brakes, engine, loads, the driveline, the gears table), so most inputs
 //! pass the parser and reach check, equations, the interpreted model,
-//! codegen and the analyses. Mistakes still occur (a member used twice,
+//! the analyses. Mistakes still occur (a member used twice,
 //! a gear of the wrong degree of freedom, a non-positive value); they must
-//! be diagnostics, and a model that compiles must evaluate, be analysable
-//! and (one input in 32, for speed) generate Rust that parses, all without
-//! a panic.
+//! be diagnostics, and a model that compiles must evaluate and be
+//! analysable without a panic. Codegen is left out: generating and
+//! formatting the Rust module takes ~0.8 s a model under the address
+//! sanitizer, 20 times everything else (the build compiles the generated code of
+//! every shipped model and of the bench fixtures; snapshots pin it).
 #![no_main]
 
 use arbitrary::Arbitrary;
@@ -132,10 +134,6 @@ struct Gearbox {
     /// Evaluate the model at this state and these inputs as well.
     x: Vec<f64>,
     u: Vec<f64>,
-    /// Generate and format the Rust module when this is below 8 (one input
-    /// in 32): codegen and prettyplease take ~0.8 s a model under the
-    /// address sanitizer, 20 times the rest.
-    codegen: u8,
 }
 
 impl Gearbox {
@@ -376,13 +374,6 @@ fuzz_target!(|g: Gearbox| {
             let audited = compiled.audited();
             evaluate_once(&audited.model(), &[], &[]);
             lap("audited");
-            if g.codegen < 8 {
-                let tokens = compiled.generate(&orrery_compiler::CodegenOptions::default());
-                if let Err(e) = orrery_compiler::codegen::format_file(&tokens, "fuzz.gear") {
-                    panic!("generated code does not parse: {e}\n{text}");
-                }
-                lap("codegen");
-            }
             let topo = &compiled.topology;
             let _ = kinematics::ratio_table(topo, false);
             let _ = kinematics::gear_diagnostics(topo);

@@ -283,13 +283,11 @@ impl Caller {
                 orrery_fw_lookup(kind, std::ptr::null(), &mut index);
             }
         }
-        if let Some(before) = before {
-            if !state_may_change {
-                assert!(
-                    same(&before, &observe(fw)),
-                    "a call that is not a step or a state write changed the state"
-                );
-            }
+        if let Some(before) = before.filter(|_| !state_may_change) {
+            assert!(
+                same(&before, &observe(fw)),
+                "a call that is not a step or a state write changed the state"
+            );
         }
     }
 }
