@@ -300,8 +300,15 @@ impl Scenario {
     fn validate(&self) -> Result<(), String> {
         positive("duration", self.duration)?;
         positive("sample_interval", self.sample_interval)?;
-        positive("solver.rtol", self.solver.rtol)?;
-        positive("solver.atol", self.solver.atol)?;
+        at_most_per_run(
+            "sample_interval",
+            self.duration,
+            self.sample_interval,
+            MAX_SAMPLES,
+            "samples",
+        )?;
+        tolerance("solver.rtol", self.solver.rtol)?;
+        tolerance("solver.atol", self.solver.atol)?;
         if !["rodas4", "rodas5p", "ros34pw2"].contains(&self.solver.method.as_str()) {
             return Err(format!(
                 "key `solver.method`: expected \"rodas4\", \"rodas5p\" or \"ros34pw2\", found \"{}\"",
@@ -348,6 +355,13 @@ impl Scenario {
         }
         if let Some(c) = &self.controller {
             positive("controller.period", c.period)?;
+            at_most_per_run(
+                "controller.period",
+                self.duration,
+                c.period,
+                MAX_CONTROL_PERIODS,
+                "control periods",
+            )?;
             non_negative("controller.settle", c.settle)?;
             let pairs = c.order.as_ref().map(|o| o.len().saturating_sub(1));
             for (key, speeds) in [
@@ -510,6 +524,53 @@ fn non_negative(key: &str, v: f64) -> Result<(), String> {
         Ok(())
     } else {
         Err(format!("key `{key}`: expected a number ≥ 0, found {v}"))
+    }
+}
+
+/// The most result samples one run may record (duration / sample_interval):
+/// a million samples of a model's ~100 columns are already about 1 GB. A
+/// tiny interval (the fuzzer's `sample_interval = 1e-12`) otherwise sampled
+/// until memory ran out instead of being refused.
+const MAX_SAMPLES: f64 = 1e6;
+
+/// The most controller periods one run may have (duration / period): each
+/// ends an integration step, so a tiny period (`period = 1e-12`) made a
+/// 2 ms run take hours instead of being refused.
+const MAX_CONTROL_PERIODS: f64 = 1e6;
+
+/// The smallest relative or absolute tolerance: below it the round-off of
+/// double precision (ε ≈ 2.2e-16, times the stage sums) exceeds the error
+/// bound, so step sizes collapse and a run never ends (`rtol = 1e-300`
+/// took hours for 2 ms). 1e-14 is ~45 ε; runs at 1e-14 still finish.
+const MIN_TOLERANCE: f64 = 1e-14;
+
+/// `duration / step` within `max` (`what`: the things counted, for the message).
+fn at_most_per_run(
+    key: &str,
+    duration: f64,
+    step: f64,
+    max: f64,
+    what: &str,
+) -> Result<(), String> {
+    let count = duration / step;
+    if count <= max {
+        Ok(())
+    } else {
+        Err(format!(
+            "key `{key}`: {step} s over the duration of {duration} s is {count:.3e} {what}; \
+             at most {max:.0e} (a larger `{key}` or a shorter `duration`)"
+        ))
+    }
+}
+
+fn tolerance(key: &str, v: f64) -> Result<(), String> {
+    if v >= MIN_TOLERANCE && v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!(
+            "key `{key}`: expected a tolerance ≥ {MIN_TOLERANCE:e}, found {v} \
+             (below it round-off exceeds the error bound and the step size collapses)"
+        ))
     }
 }
 
