@@ -22,10 +22,16 @@ const INITIAL: &str = "[initial]\ngear = \"1\"\ninput_rpm = 1000.0\n";
 fn a_tiny_sample_interval_is_refused() {
     let e = refused(&format!("{HEAD}sample_interval = 1e-12\n{INITIAL}"));
     assert!(e.starts_with("fuzz.toml: key `sample_interval`:"), "{e}");
-    assert!(e.contains("2.000e9 samples") && e.contains("at most 1e6"), "{e}");
+    assert!(
+        e.contains("2.000e9 samples") && e.contains("at most 1e6"),
+        "{e}"
+    );
     // A long run at the default 1 ms interval: 2000 s is 2e6 samples.
     let e = refused("name = \"s\"\nduration = 2000.0\n[initial]\ngear = \"1\"\n");
-    assert!(e.contains("key `sample_interval`") && e.contains("`duration`"), "{e}");
+    assert!(
+        e.contains("key `sample_interval`") && e.contains("`duration`"),
+        "{e}"
+    );
     // The limit itself is allowed.
     let ok = "name = \"s\"\nduration = 1000.0\n[initial]\ngear = \"1\"\n";
     Scenario::from_toml("ok.toml", ok).unwrap_or_else(|e| panic!("{e}"));
