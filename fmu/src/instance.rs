@@ -14,7 +14,7 @@ use orrery_compiler::interpret::InterpretedModel;
 use orrery_compiler::symbolic::{Layout as TapeLayout, Tape};
 use orrery_runtime::model::{InputId, ParamId};
 use orrery_runtime::sparse::OwnedLuPlan;
-use orrery_runtime::{DynIntegrator, DynOptions, DynSystem, LuPlan, Method, Model};
+use orrery_runtime::{DynIntegrator, DynOptions, DynSystem, LuPlan, MIN_TOLERANCE, Method, Model};
 use std::cell::RefCell;
 use std::fmt;
 
@@ -326,7 +326,10 @@ impl Instance {
         }
     }
 
-    /// `fmi2SetupExperiment`.
+    /// `fmi2SetupExperiment`. The tolerance is the Co-Simulation step's
+    /// rtol and atol scale, so it gets the floor scenario files get
+    /// ([`MIN_TOLERANCE`]): below it round-off exceeds the error bound and
+    /// the step size collapses instead of the step finishing.
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -337,9 +340,9 @@ impl Instance {
         self.expect(F, &[Phase::Instantiated])?;
         finite(&format!("{F}: startTime"), start)?;
         if let Some(tol) = tolerance {
-            if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
+            if !(tol.is_finite() && (MIN_TOLERANCE..1.0).contains(&tol)) {
                 return Err(FmiError::error(format!(
-                    "{F}: tolerance {tol} must be finite and in (0, 1)"
+                    "{F}: tolerance {tol} must be finite and in [{MIN_TOLERANCE:e}, 1)"
                 )));
             }
         }
@@ -981,6 +984,17 @@ impl Instance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tolerance_below_the_round_off_floor_is_refused() {
+        let mut inst = instance(Kind::CoSimulation);
+        refused(
+            inst.setup_experiment(Some(1e-300), 0.0, None),
+            &["fmi2SetupExperiment", "tolerance", "1e-14"],
+        );
+        inst.setup_experiment(Some(1e-14), 0.0, None)
+            .expect("the floor itself is accepted");
+    }
 
     const SIMPSON: &str = include_str!("../../models/simpson.gear");
 

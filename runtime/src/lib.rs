@@ -117,6 +117,6 @@ pub use error::{Error, Quantity};
 pub use integrator::{Integrator, Stats};
 pub use model::Model;
 pub use observer::{ControlEvery, DynObserver, Observer, SampleAt, SampleEvery, Tstops};
-pub use options::{Controller, Method, Options, Tolerance};
+pub use options::{Controller, MIN_TOLERANCE, Method, Options, Tolerance};
 pub use sparse::LuPlan;
 pub use system::{DynSystem, InputSignals, System};

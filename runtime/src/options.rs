@@ -257,3 +257,10 @@ impl<const N: usize> Options<N> {
         }
     }
 }
+
+/// The smallest relative or absolute tolerance a front end should accept:
+/// below it the round-off of double precision (ε ≈ 2.2e-16, times the stage
+/// sums) exceeds the error bound, so step sizes collapse and a run never
+/// ends (a scenario with `rtol = 1e-300` took hours for 2 ms; found while
+/// fuzzing scenario files). 1e-14 is ~45 ε; runs at 1e-14 still finish.
+pub const MIN_TOLERANCE: f64 = 1e-14;

@@ -544,12 +544,6 @@ const MAX_SAMPLES: f64 = 1e6;
 /// 2 ms run take hours instead of being refused.
 const MAX_CONTROL_PERIODS: f64 = 1e6;
 
-/// The smallest relative or absolute tolerance: below it the round-off of
-/// double precision (ε ≈ 2.2e-16, times the stage sums) exceeds the error
-/// bound, so step sizes collapse and a run never ends (`rtol = 1e-300`
-/// took hours for 2 ms). 1e-14 is ~45 ε; runs at 1e-14 still finish.
-const MIN_TOLERANCE: f64 = 1e-14;
-
 /// `duration / step` within `max` (`what`: the things counted, for the message).
 fn at_most_per_run(
     key: &str,
@@ -570,6 +564,7 @@ fn at_most_per_run(
 }
 
 fn tolerance(key: &str, v: f64) -> Result<(), String> {
+    use orrery_runtime::MIN_TOLERANCE;
     if v >= MIN_TOLERANCE && v.is_finite() {
         Ok(())
     } else {
