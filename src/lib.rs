@@ -15,6 +15,7 @@ pub use orrery_compiler as compiler;
 pub use orrery_macros::transmission;
 pub use orrery_runtime as runtime;
 
+pub mod catalog;
 pub mod sim;
 
 #[cfg(feature = "cli")]

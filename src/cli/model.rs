@@ -4,87 +4,14 @@
 //! energy-audit model for any other `.gear` file (no toolchain at run time).
 
 use super::CliError;
-use orrery::compiler::{Compiled, compile_str};
-use orrery::models::{self as built_in, NINE_SPEED_SOURCE, SIMPSON_SOURCE};
+pub use orrery::catalog::{BUILT_IN, DEFAULT, Model, WithModel, built_in_names, with_sim_model};
 use std::fs;
 use std::path::Path;
-
-/// The models compiled into the binary: (name, source).
-pub const BUILT_IN: [(&str, &str); 2] = [
-    ("nine-speed", NINE_SPEED_SOURCE),
-    ("simpson", SIMPSON_SOURCE),
-];
-
-/// The default model of `simulate` and `powerflow`: the paper's vehicle.
-pub const DEFAULT: &str = "nine-speed";
-
-/// A compiled model and where it came from.
-pub struct Model {
-    /// The file path as given, or `built-in model `name``, for messages.
-    pub origin: String,
-    /// The checked model with its equations.
-    pub compiled: Compiled,
-    /// The built-in model it is (by name, or a file with the same text),
-    /// whose generated code the simulator runs.
-    pub built_in: Option<&'static str>,
-}
-
-impl Model {
-    /// Whether this is the default built-in model.
-    pub fn is_default(&self) -> bool {
-        self.built_in == Some(DEFAULT)
-    }
-
-    /// `nine-speed` for a built-in model, the declared name otherwise.
-    pub fn name(&self) -> String {
-        self.built_in
-            .map_or_else(|| self.compiled.topology.name.clone(), str::to_string)
-    }
-}
-
-/// Something to do with a model that implements `orrery::runtime::Model`.
-pub trait WithModel {
-    /// What it gives.
-    type Output;
-    /// Does it.
-    fn run<M: orrery::runtime::Model>(self, model: &M) -> Self::Output;
-}
 
 /// How a simulation model is evaluated: `compiled` (generated code) or
 /// `interpreted`.
 pub fn engine_of(model: &Model) -> &'static str {
-    if model.built_in.is_some() {
-        "compiled"
-    } else {
-        "interpreted"
-    }
-}
-
-/// Runs `job` on the energy-audit variant of `model`: the generated code of
-/// a built-in model, the interpreter on the compiled declaration otherwise.
-pub fn with_sim_model<W: WithModel>(model: &Model, job: W) -> W::Output {
-    match model.built_in {
-        Some("nine-speed") => job.run(&built_in::nine_speed_audit::NineSpeedAudit::new(
-            [0.0; built_in::nine_speed_audit::M],
-        )),
-        Some("simpson") => job.run(&built_in::simpson_audit::SimpsonAudit::new(
-            [0.0; built_in::simpson_audit::M],
-        )),
-        _ => job.run(&model.compiled.audited().model()),
-    }
-}
-
-fn normalise(source: &str) -> String {
-    source.replace("\r\n", "\n").trim_end().to_string()
-}
-
-/// `` `nine-speed`, `simpson` ``.
-pub fn built_in_names() -> String {
-    BUILT_IN
-        .iter()
-        .map(|(n, _)| format!("`{n}`"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    model.engine()
 }
 
 /// Whether `spec` should be taken as a path rather than a name: it exists, or
@@ -136,25 +63,6 @@ pub fn load(spec: &Path) -> Result<Model, CliError> {
             format!("<built-in {name}>"),
         )
     };
-    let built_in = BUILT_IN
-        .iter()
-        .find(|(_, s)| normalise(s) == normalise(&source))
-        .map(|(n, _)| *n);
-    match compile_str(&source) {
-        Ok(compiled) => Ok(Model {
-            origin,
-            compiled,
-            built_in,
-        }),
-        Err(diagnostics) => {
-            let n = diagnostics.errors.len();
-            Err(CliError::with_detail(
-                diagnostics.render(&file_name, &source),
-                format!(
-                    "could not compile `{file_name}`: {n} error{}",
-                    if n == 1 { "" } else { "s" }
-                ),
-            ))
-        }
-    }
+    Model::from_source(&origin, &file_name, &source)
+        .map_err(|e| CliError::with_detail(e.rendered, e.summary))
 }

@@ -377,7 +377,7 @@ pub fn build(raw: Raw) -> Option<Case> {
             // which is how members come to be shared between sets.
             let unused = free.iter().copied().find(|&m| !on_set[m]);
             let m = match unused {
-                Some(u) if r % 3 == 0 => u,
+                Some(u) if r.is_multiple_of(3) => u,
                 _ => free[(r / 3) % free.len()],
             };
             ports[slot] = m;

@@ -80,7 +80,7 @@ struct SteadyFlow<'a>(&'a str);
 impl WithModel for SteadyFlow<'_> {
     type Output = Result<PowerFlow, SimError>;
 
-    fn run<M: orrery::runtime::Model>(self, m: &M) -> Self::Output {
+    fn run<M: orrery::runtime::Model + Clone + Send>(self, m: &M) -> Self::Output {
         steady_state_power_flow(m, self.0)
     }
 }

@@ -65,7 +65,7 @@ struct Run<'a> {
 impl WithModel for Run<'_> {
     type Output = Result<(Results, Option<EnergyAudit>), SimError>;
 
-    fn run<M: orrery::runtime::Model>(self, m: &M) -> Self::Output {
+    fn run<M: orrery::runtime::Model + Clone + Send>(self, m: &M) -> Self::Output {
         let results = simulate(m, self.scenario, &mut |t| self.progress.update(t))?;
         let audit = energy_audit(m, &results);
         Ok((results, audit))
