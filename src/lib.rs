@@ -17,6 +17,7 @@ pub use orrery_runtime as runtime;
 
 pub mod catalog;
 pub mod sim;
+pub mod sweep;
 
 #[cfg(feature = "cli")]
 pub mod plot;

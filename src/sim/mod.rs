@@ -3,6 +3,7 @@
 
 pub mod inputs;
 mod layout;
+pub mod metrics;
 pub mod plan;
 pub mod powerflow;
 pub mod profile;

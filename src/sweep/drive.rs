@@ -1,0 +1,1 @@
+//! Running a sweep on all cores into a store, with progress. SKELETON.

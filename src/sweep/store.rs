@@ -1,0 +1,1 @@
+//! Committing rows in atomic batches and reading them back (resume). SKELETON.
