@@ -123,6 +123,7 @@ pub fn steady_gear_scenario(topo: &Topology, gear: &str) -> Result<Scenario, Sim
         pressure: BTreeMap::new(),
         inputs: BTreeMap::new(),
         controller: None,
+        metrics: Default::default(),
     })
 }
 

@@ -88,6 +88,9 @@ pub struct ElementColumns {
     pub command: usize,
     /// Booster pressure (state), Pa.
     pub pressure: usize,
+    /// Clamp (normal) force on the plates, N: zero until the piston has
+    /// overcome its return spring (the end of the fill).
+    pub clamp_force: usize,
     /// Slip speed, rad/s.
     pub slip: usize,
     /// Friction coefficient.
@@ -131,6 +134,16 @@ pub struct Layout {
     pub gear: usize,
     /// Engine torque, N·m, if the model has an engine.
     pub engine_torque: Option<usize>,
+    /// The acceleration of what the gearbox drives, from the model's own
+    /// derivative ẋ at each sample: the vehicle's `a_vehicle`, m/s², or
+    /// without a vehicle the output member's `alpha_out`, rad/s². `None` in
+    /// results not made by the simulator.
+    pub acceleration: Option<usize>,
+    /// Its jerk, d(ẋ_v)/dt = Σ_j J_vj·ẋ_j + ∂f_v/∂t from the model's analytic
+    /// Jacobian and input rates (not a difference of samples): the
+    /// vehicle's `jerk_vehicle`, m/s³, or the output member's `jerk_out`,
+    /// rad/s³.
+    pub jerk: Option<usize>,
     /// Shift elements, in model order.
     pub elements: Vec<ElementColumns>,
     /// Gear sets, in model order.
@@ -138,6 +151,10 @@ pub struct Layout {
     /// Kinematic input/output speed ratio of every gear of the shift matrix
     /// that has one (`(gear name, ratio)`, table order).
     pub gear_ratios: Vec<(String, f64)>,
+    /// Every gear of the shift matrix with its elements (indices into
+    /// [`Layout::elements`]), table order: which gear a set of engaged
+    /// elements is, for the shift metrics.
+    pub gears: Vec<(String, Vec<usize>)>,
 }
 
 impl Results {

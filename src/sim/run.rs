@@ -324,6 +324,9 @@ impl Resolver<'_> {
             profiles[k] = Profile::new(points.iter().map(|p| (p[0], p[1])).collect())
                 .map_err(|m| self.err(format!("key `{key}`: {m}")))?;
         }
+        for name in sc.metrics.friction_area_m2.keys() {
+            self.element(&format!("metrics.friction_area_m2.{name}"), name)?;
+        }
         let controller = match &sc.controller {
             Some(_) => Some(self.controller(topo, gear)?),
             None => None,
@@ -896,9 +899,34 @@ struct Recorder<'a, M> {
     out: Vec<f64>,
     u: Vec<f64>,
     du: Vec<f64>,
+    /// The state of the driven side's speed (vehicle velocity, or the
+    /// output member's speed), whose derivative is the acceleration column.
+    motion_state: usize,
+    /// Scratch for the derivative at a sample: ẋ, ∂f/∂t and ∂f/∂x.
+    dx: Vec<f64>,
+    ft: Vec<f64>,
+    jac: Vec<f64>,
 }
 
 impl<M: Model> Recorder<'_, M> {
+    /// The acceleration ẋ_v of the driven side's speed state v and its jerk
+    /// d(ẋ_v)/dt = Σ_j ∂f_v/∂x_j·ẋ_j + ∂f_v/∂t at (t, x), from the model's
+    /// analytic Jacobian and its `dfdt` with the input rates (the inputs
+    /// of the last [`Recorder::outputs`] call): exact derivatives of the
+    /// model, not differences of samples, so they do not depend on the
+    /// sample interval. At a corner of an input profile the right-hand
+    /// rate is used.
+    fn motion(&mut self, t: f64, x: &[f64]) -> (f64, f64) {
+        let n = x.len();
+        let v = self.motion_state;
+        self.model.rhs(t, x, &self.u, &self.du, &mut self.dx);
+        self.model.jacobian(t, x, &self.u, &self.du, &mut self.jac);
+        self.model.dfdt(t, x, &self.u, &self.du, &mut self.ft);
+        let row = &self.jac[v * n..(v + 1) * n];
+        let jerk = row.iter().zip(&self.dx).map(|(a, b)| a * b).sum::<f64>() + self.ft[v];
+        (self.dx[v], jerk)
+    }
+
     fn outputs(&mut self, t: f64, x: &[f64]) {
         for (k, p) in self.profiles.iter().enumerate() {
             (self.u[k], self.du[k]) = p.eval(t);
@@ -994,6 +1022,7 @@ impl<'m, M: Model> DynObserver<Plant<'m, M>> for Recorder<'_, M> {
 
     fn on_sample(&mut self, t: f64, x: &[f64]) {
         self.outputs(t, x);
+        let (accel, jerk) = self.motion(t, x);
         let info = self.info;
         let mut c = 0;
         let mut push = |data: &mut Vec<Vec<f64>>, v: f64| {
@@ -1010,6 +1039,8 @@ impl<'m, M: Model> DynObserver<Plant<'m, M>> for Recorder<'_, M> {
         for &v in &self.out {
             push(&mut self.data, v);
         }
+        push(&mut self.data, accel);
+        push(&mut self.data, jerk);
         push(&mut self.data, x[info.speed(info.input_member)] / RPM);
         push(&mut self.data, x[info.speed(info.output_member)] / RPM);
         if let Some(veh) = &info.vehicle {
@@ -1125,6 +1156,8 @@ impl<'m, M: Model> DynObserver<Plant<'m, M>> for Recorder<'_, M> {
 }
 
 /// Columns of the results and their layout: t, states, inputs, outputs,
+/// the driven side's acceleration and jerk (`a_vehicle`, `jerk_vehicle`
+/// with a vehicle, `alpha_out`, `jerk_out` of the output member without),
 /// then the derived display quantities `rpm_in`, `rpm_out`, `v_kmh` (with
 /// a vehicle) and `gear`.
 fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
@@ -1140,6 +1173,16 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
     let input = |i: usize| 1 + info.states.len() + i;
     let output = |i: usize| 1 + info.states.len() + info.inputs.len() + i;
     let member = |m: usize| (info.members[m].0.clone(), state(info.members[m].1));
+    // The acceleration of the driven side and its jerk, from the model's
+    // derivative (see `Recorder::motion`).
+    let acceleration = cols.len();
+    if info.vehicle.is_some() {
+        cols.push(col("a_vehicle", "m/s²"));
+        cols.push(col("jerk_vehicle", "m/s³"));
+    } else {
+        cols.push(col("alpha_out", "rad/s²"));
+        cols.push(col("jerk_out", "rad/s³"));
+    }
     cols.push(col("rpm_in", "rpm"));
     cols.push(col("rpm_out", "rpm"));
     if info.vehicle.is_some() {
@@ -1159,6 +1202,8 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
         vehicle_velocity: info.vehicle.as_ref().map(|v| state(v.velocity)),
         gear: cols.len() - 1,
         engine_torque: info.engine.map(|e| output(e.1)),
+        acceleration: Some(acceleration),
+        jerk: Some(acceleration + 1),
         elements: info
             .elements
             .iter()
@@ -1169,6 +1214,7 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
                 to: member(e.to),
                 command: input(e.command),
                 pressure: state(e.pressure),
+                clamp_force: output(e.clamp_force),
                 slip: output(e.slip),
                 friction_coefficient: output(e.mu),
                 torque: output(e.torque),
@@ -1190,6 +1236,12 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
             .iter()
             .zip(&table.ratios)
             .filter_map(|(n, r)| r.map(|r| (n.clone(), r)))
+            .collect(),
+        gears: table
+            .names
+            .iter()
+            .cloned()
+            .zip(table.elements.iter().cloned())
             .collect(),
     };
     (cols, layout)
@@ -1319,6 +1371,13 @@ pub fn simulate<M: Model>(
         out: vec![0.0; info.outputs.len()],
         u: vec![0.0; info.inputs.len()],
         du: vec![0.0; info.inputs.len()],
+        motion_state: info
+            .vehicle
+            .as_ref()
+            .map_or(info.speed(info.output_member), |v| v.velocity),
+        dx: vec![0.0; n],
+        ft: vec![0.0; n],
+        jac: vec![0.0; n * n],
     };
     let started = Instant::now();
     let run = integrator.integrate(&mut sys, 0.0, &mut x, scenario.duration, &mut rec);

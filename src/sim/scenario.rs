@@ -9,6 +9,7 @@
 //! `run-up` scenario is generated for any model from its gears table
 //! ([`Scenario::run_up`]).
 
+use super::metrics::MetricOptions;
 use super::plan::{self, GearTable, RPM};
 use orrery_compiler::topology::Topology;
 use serde::Deserialize;
@@ -77,6 +78,11 @@ pub struct Scenario {
     pub inputs: BTreeMap<String, Vec<[f64; 2]>>,
     /// An automatic shift controller (optional).
     pub controller: Option<Controller>,
+    /// Settings of the shift-quality metrics (`[metrics]`: the
+    /// synchronisation threshold and the elements' friction areas); see
+    /// [`super::metrics`].
+    #[serde(default)]
+    pub metrics: MetricOptions,
 }
 
 fn default_sample_interval() -> f64 {
@@ -313,6 +319,13 @@ impl Scenario {
             MAX_SAMPLES,
             "samples",
         )?;
+        positive(
+            "metrics.sync_threshold_rpm",
+            self.metrics.sync_threshold_rpm,
+        )?;
+        for (name, &area) in &self.metrics.friction_area_m2 {
+            positive(&format!("metrics.friction_area_m2.{name}"), area)?;
+        }
         tolerance("solver.rtol", self.solver.rtol)?;
         tolerance("solver.atol", self.solver.atol)?;
         if !["rodas4", "rodas5p", "ros34pw2"].contains(&self.solver.method.as_str()) {
@@ -521,6 +534,7 @@ impl Scenario {
             pressure: BTreeMap::new(),
             inputs: BTreeMap::new(),
             controller: Some(controller),
+            metrics: MetricOptions::default(),
         })
     }
 }

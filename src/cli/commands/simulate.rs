@@ -1,7 +1,8 @@
 //! `orrery simulate`: run a scenario on any model — a built-in model as
 //! generated code, any `.gear` file through the interpreter — and write
-//! `results.csv`, `columns.json`, `summary.json` and the plots — all or
-//! nothing (see [`output::Staging`]).
+//! `results.csv`, `columns.json`, `summary.json` (with the shift-quality
+//! metrics of every shift) and the plots — all or nothing (see
+//! [`output::Staging`]).
 
 use super::to_json;
 use crate::cli::CliError;
@@ -9,6 +10,7 @@ use crate::cli::args::SimulateArgs;
 use crate::cli::model::{self, WithModel};
 use crate::cli::output::{self, Staging};
 use orrery::compiler::topology::Topology;
+use orrery::sim::metrics::{ShiftMetrics, shift_metrics};
 use orrery::sim::scenario::{BUILT_IN, RUN_UP};
 use orrery::sim::{EnergyAudit, Results, Scenario, SimError, energy_audit, simulate};
 use serde::Serialize;
@@ -89,6 +91,8 @@ struct Summary<'a> {
     files: Vec<String>,
     /// The energy balance, for an audit model.
     energy_audit: Option<EnergyAudit>,
+    /// The shift-quality metrics of every shift (`orrery::sim::metrics`).
+    shifts: &'a [ShiftMetrics],
 }
 
 /// Integrator statistics plus the command's own wall time.
@@ -185,6 +189,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             files.push(staging.adopt(p)?.display().to_string());
         }
     }
+    let shifts = shift_metrics(&results, &scenario.metrics);
     let summary = Summary {
         scenario: &scenario.name,
         description: &scenario.description,
@@ -201,6 +206,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         },
         files,
         energy_audit: audit.clone(),
+        shifts: &shifts,
     };
     let summary_text = to_json(&summary)?;
     staging.write(SUMMARY, |w| w.write_all(summary_text.as_bytes()))?;
@@ -229,6 +235,20 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         report.push_str(&format!(
             "energy: engine work {:.1} J, residual {:.3e} J ({:.1e} of it)\n",
             a.engine_work_j, a.residual_j, a.relative_residual
+        ));
+    }
+    let ms = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |v| format!("{:.0} ms", v * 1e3));
+    for m in &shifts {
+        report.push_str(&format!(
+            "shift {} → {} at {:.3} s: fill {}, torque phase {}, inertia phase {}, shift time {}{}\n",
+            m.from,
+            m.to,
+            m.command_time_s,
+            ms(m.fill_delay_s),
+            ms(m.torque_phase_s),
+            ms(m.inertia_phase_s),
+            ms(m.shift_time_s),
+            m.peak_jerk.map_or_else(String::new, |j| format!(", peak jerk {j:.1}")),
         ));
     }
     for p in &written {
