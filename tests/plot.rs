@@ -133,6 +133,9 @@ impl Synth {
                 friction_coefficient: push(n("mu", e.name), "1", sample(&e.mu)),
                 torque: push(n("torque", e.name), "N·m", torque),
                 power: push(n("power", e.name), "W", power),
+                // The figures do not read the clamp force (the shift
+                // metrics do).
+                clamp_force: 0,
             });
         }
         let mut gear_sets = Vec::new();
@@ -180,6 +183,10 @@ impl Synth {
                 .iter()
                 .map(|(g, u)| (g.to_string(), *u))
                 .collect(),
+            // What only the shift metrics read.
+            acceleration: None,
+            jerk: None,
+            gears: Vec::new(),
         };
         Results {
             scenario: self.scenario.into(),

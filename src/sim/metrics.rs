@@ -3,6 +3,16 @@
 //! torque's dip and lock-up overshoot, and the energy each shift element
 //! dissipates.
 //!
+//! `orrery simulate` writes them into `summary.json` (`shifts`); a sweep
+//! takes [`ShiftMetrics::fields`] as columns. A scenario sets them up in
+//! its `[metrics]` table:
+//!
+//! ```toml
+//! [metrics]
+//! sync_threshold_rpm = 10          # default
+//! friction_area_m2 = { FC2 = 0.03 } # for the specific energy and power
+//! ```
+//!
 //! # Which shifts
 //!
 //! With a shift controller, every `shift_start` event is a shift: its
