@@ -7,8 +7,14 @@
 //! allocator. Writing the wrapper here would need `unsafe impl GlobalAlloc`,
 //! and the workspace sets `unsafe_code = "forbid"`, which an
 //! `#![allow(unsafe_code)]` in this file cannot relax (E0453); the crate
-//! keeps the unsafe code out of the workspace. This file holds one test
-//! only, so no other test thread allocates while it measures.
+//! keeps the unsafe code out of the workspace.
+//!
+//! The file is its own `main` (`harness = false` in Cargo.toml): under
+//! libtest the harness's main thread runs beside the test thread and, on a
+//! loaded machine, was seen allocating inside the measured region (4
+//! allocations, 900 bytes, in 1 of ~5 runs while other builds ran). With
+//! no harness the process has one thread, so every counted allocation is
+//! the integrator's.
 
 mod problems;
 
@@ -68,7 +74,11 @@ impl Observer<Driven, 2> for Obs {
     }
 }
 
-#[test]
+fn main() {
+    integrations_do_not_allocate();
+    println!("test integrations_do_not_allocate ... ok");
+}
+
 fn integrations_do_not_allocate() {
     // Everything is created before the measurement (nothing of it needs the
     // heap either, but printing and test harness set-up might).
