@@ -67,6 +67,10 @@
 //! `<text font-family="sans-serif">` (laid out with the same font metrics);
 //! the viewer supplies the face.
 //!
+//! The figures of a sweep's rows (metrics against the varied quantities,
+//! heat maps over a 2-D grid, the shift-calibration trade-off) are in
+//! [`sweep`].
+//!
 //! Long series are reduced to at most [`MAX_POINTS`] points per curve (and
 //! to two points per pixel column of the panel) by keeping the minimum and
 //! the maximum of each bucket of samples, so peaks and stick-slip
@@ -74,6 +78,7 @@
 
 mod draw;
 mod figures;
+pub mod sweep;
 
 pub use draw::MAX_POINTS;
 
