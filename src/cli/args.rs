@@ -22,7 +22,8 @@ use std::path::PathBuf;
         orrery statics models/nine_speed.gear --json\n  \
         orrery powerflow --gear 5 --svg flow5.svg\n  \
         orrery simulate --scenario take-off --out out/take-off\n  \
-        orrery simulate my_box.gear --scenario run-up --out out/my_box"
+        orrery simulate my_box.gear --scenario run-up --out out/my_box\n  \
+        orrery sweep sweeps/shift-4-5-ramps.toml --out out/ramps"
 )]
 pub struct Cli {
     /// What to do.
@@ -47,6 +48,19 @@ pub enum Command {
     Powerflow(PowerflowArgs),
     /// Export a model as an FMI 2.0 FMU (Model Exchange and/or Co-Simulation)
     Fmu(crate::cli::commands::fmu::FmuArgs),
+    /// Run a calibration sweep on all cores into a resumable store (Parquet parts, rows.csv) with figures
+    #[command(
+        long_about = "Run a calibration sweep (a sweep file: model, base scenario, varied quantities; \
+            see sweeps/README.md) on all cores.\n\n\
+            Rows are committed to DIR in batches as runs finish (DIR/rows/part-NNNNNN.parquet, \
+            written atomically), so a sweep that is killed and started again with the same \
+            command skips the runs already written and loses none. At the end every row goes to \
+            DIR/rows.csv (sorted by run) and the figures (fig-*.png, fig-*.svg) are drawn. \
+            A failed run is a row with status `failed` and its error; the sweep goes on.\n\n\
+            DIR holding another sweep's rows (or this sweep's after its file, model or scenario \
+            changed) is refused: pass --fresh to replace them, or another --out."
+    )]
+    Sweep(SweepArgs),
 }
 
 /// `orrery equations`.
@@ -109,6 +123,26 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out: PathBuf,
     /// Do not render plots
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// `orrery sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The sweep file (TOML)
+    #[arg(value_name = "SWEEP.toml")]
+    pub sweep: PathBuf,
+    /// The store directory (created if missing; resumed if it holds this sweep)
+    #[arg(long, value_name = "DIR", default_value = "sweep-out")]
+    pub out: PathBuf,
+    /// Worker threads [default: all cores]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub jobs: Option<u16>,
+    /// Delete the rows a store in DIR already holds (of this or another sweep) and start over
+    #[arg(long)]
+    pub fresh: bool,
+    /// Do not draw the figures
     #[arg(long)]
     pub no_plots: bool,
 }

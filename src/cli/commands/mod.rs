@@ -7,6 +7,7 @@ mod powerflow;
 mod ratios;
 mod simulate;
 mod statics;
+mod sweep;
 
 use super::CliError;
 use super::args::Command;
@@ -23,6 +24,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
         Command::Simulate(a) => simulate::run(&a),
         Command::Powerflow(a) => powerflow::run(&a),
         Command::Fmu(a) => fmu::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
     }
 }
 
