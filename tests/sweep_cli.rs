@@ -149,7 +149,10 @@ fn a_killed_sweep_resumes_without_losing_or_repeating_a_run() {
         child.wait().unwrap();
         let done = run_counts(&out);
         if !done.is_empty() && done.len() < total && !out.join("rows.csv").exists() {
-            eprintln!("attempt {attempt}: killed after {} of {total} runs", done.len());
+            eprintln!(
+                "attempt {attempt}: killed after {} of {total} runs",
+                done.len()
+            );
             caught = Some((out, done.len()));
             break;
         }
