@@ -94,22 +94,32 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let rows = store.finish().map_err(|e| CliError::new(e.to_string()))?;
 
     let mut report = String::new();
-    let _ = writeln!(
-        report,
-        "sweep `{}` ({} runs) into {}: {} run now ({} failed), {} skipped (already in the store), {} in {:.2} s ({:.2} runs/s on {} threads)",
-        sweep.name(),
-        total,
-        args.out.display(),
-        outcome.ran,
-        outcome.failed,
-        outcome.skipped,
-        parts(outcome.parts),
-        outcome.elapsed_s,
-        outcome.rate(),
-        args.jobs
+    if outcome.ran == 0 {
+        let _ = writeln!(
+            report,
+            "sweep `{}` ({total} runs) into {}: all runs already in the store, nothing to run",
+            sweep.name(),
+            args.out.display(),
+        );
+    } else {
+        let threads = args
+            .jobs
             .map_or_else(rayon::current_num_threads, usize::from)
-            .min(outcome.ran.max(1)),
-    );
+            .min(outcome.ran);
+        let _ = writeln!(
+            report,
+            "sweep `{}` ({total} runs) into {}: {} run now ({} failed), {} skipped (already in the store), {} in {:.2} s ({:.2} runs/s on {threads} thread{})",
+            sweep.name(),
+            args.out.display(),
+            outcome.ran,
+            outcome.failed,
+            outcome.skipped,
+            parts(outcome.parts),
+            outcome.elapsed_s,
+            outcome.rate(),
+            if threads == 1 { "" } else { "s" },
+        );
+    }
     let failed = failed_runs(&sweep, &rows);
     if !failed.is_empty() {
         let _ = writeln!(
