@@ -192,7 +192,7 @@ fn a_killed_sweep_resumes_without_losing_or_repeating_a_run() {
     // Started again on the complete store: nothing runs, nothing changes.
     let report = ok(&[s(&sweep_file), "--out", s(&out), "--no-plots"]);
     assert!(
-        report.contains(&format!("0 run now (0 failed), {total} skipped")),
+        report.contains("all runs already in the store, nothing to run"),
         "{report}"
     );
     assert_eq!(run_counts(&out), counts);
