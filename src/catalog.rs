@@ -105,8 +105,10 @@ pub trait WithModel {
     type Output;
     /// Does it. The model can be cloned (a sweep sets parameters on its own
     /// copy per run) and moved to another thread. Not `Sync`: the
-    /// interpreter keeps scratch buffers in `RefCell`s; a parallel sweep
-    /// builds one model per run from the shared [`Model`].
+    /// interpreter keeps scratch buffers in `RefCell`s. [`Model`] itself is
+    /// neither `Send` nor `Sync` (its syntax tree holds `proc_macro2`
+    /// spans), so a parallel sweep keeps the source text and compiles it
+    /// once per thread (`crate::sweep`).
     fn run<M: crate::runtime::Model + Clone + Send>(self, model: &M) -> Self::Output;
 }
 

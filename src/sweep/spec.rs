@@ -424,23 +424,10 @@ impl Sweep {
         Ok(scenario)
     }
 
-    /// The scenario's `[metrics]` options of a run (default when it has none).
+    /// The scenario's `[metrics]` options of a run (default when it has none
+    /// or the run's scenario does not load: such a run fails before metrics).
     fn metric_options(&self, index: usize) -> MetricOptions {
-        // Read from the value tree, so the options are the run's even
-        // where a varied quantity sets one of them.
-        let mut tree = self.base.clone();
-        if let Some(point) = self.point(index) {
-            for (v, &x) in self.varied.iter().zip(point) {
-                for t in &v.targets {
-                    if let Place::Scenario(path) = &t.place {
-                        let _ = path.set(&mut tree, t.value(x));
-                    }
-                }
-            }
-        }
-        tree.remove("metrics")
-            .and_then(|m| m.try_into().ok())
-            .unwrap_or_default()
+        self.scenario(index).map(|s| s.metrics).unwrap_or_default()
     }
 
     /// The parameters run `index` sets, as (id, value).
