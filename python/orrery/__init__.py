@@ -34,6 +34,7 @@ __all__ = [
     "built_in_models",
     "built_in_scenarios",
     "rows_to_frame",
+    "read_store",
     "__version__",
 ]
 
@@ -326,6 +327,40 @@ class Sweep:
         values = self._native.run(idx, jobs)
         return rows_to_frame(self.columns, values)
 
+    def run_to(
+        self, out_dir: PathLike, jobs: Optional[int] = None, fresh: bool = False
+    ) -> pd.DataFrame:
+        """Runs the sweep into the store in ``out_dir``, exactly as ``orrery sweep --out out_dir`` does.
+
+        The store is a directory: ``sweep.json`` (name, fingerprint,
+        columns), ``rows/part-NNNNNN.parquet`` (rows committed in atomic
+        batches while the sweep runs) and, at the end, ``rows.csv``. A store
+        that already holds this sweep is resumed (its runs are skipped); a
+        store of another sweep (or of this file after an edit) raises
+        :class:`ValueError` unless ``fresh=True``, which deletes it first.
+        Runs go on ``jobs`` threads (all cores if None) with the GIL
+        released.
+
+        Returns every row of the store sorted by run (typed as
+        :meth:`run`); ``frame.attrs["outcome"]`` says how many runs were
+        run now, skipped, failed, and the parts written.
+        """
+        outcome, values = self._native.run_to(os.fspath(out_dir), jobs, fresh)
+        frame = rows_to_frame(self.columns, values)
+        frame.attrs["outcome"] = json.loads(outcome)
+        return frame
+
     def __repr__(self) -> str:
         """``orrery.Sweep('/path/sweep.toml', N runs)``."""
         return f"orrery.Sweep({self._path!r}, {len(self)} runs)"
+
+
+def read_store(out_dir: PathLike) -> pd.DataFrame:
+    """The rows of a sweep store (written by ``orrery sweep``, :meth:`Sweep.run_to` or
+    :func:`orrery.dask.run_sweep`), sorted by run, typed as :meth:`Sweep.run`.
+
+    Reads the committed parts, so it works on an unfinished store too.
+    pandas reads the same parts directly: ``pd.read_parquet(out_dir + "/rows")``.
+    """
+    columns, values = _native.read_store(os.fspath(out_dir))
+    return rows_to_frame(list(columns), values)

@@ -20,13 +20,16 @@ use orrery::catalog::{self, WithModel};
 use orrery::compiler::analysis::{kinematics, ratio_table, statics};
 use orrery::sim::scenario::{BUILT_IN as BUILT_IN_SCENARIOS, RUN_UP};
 use orrery::sim::{EnergyAudit, Results, Scenario, SimError, energy_audit, simulate};
-use orrery::sweep::{Kind, Sweep, Value};
+use orrery::sweep::drive::{self, Batching};
+use orrery::sweep::store::{self, Store};
+use orrery::sweep::{Column, Kind, Row, Sweep, Value};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use serde::Serialize;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// The scenario the default model runs when none is named (as `orrery
 /// simulate` does); any other model runs the generated run-up.
@@ -577,28 +580,66 @@ impl NativeSweep {
         }
         let sweep = &self.sweep;
         let rows = py.detach(|| guarded("the sweep", || Ok(sweep.run_many(&indices, jobs))))?;
-        let columns = sweep.columns();
-        let mut out = Vec::with_capacity(columns.len());
-        for (c, column) in columns.iter().enumerate() {
-            let list = PyList::empty(py);
-            for row in &rows {
-                match (column.kind, row.values.get(c)) {
-                    (Kind::Int, Some(Value::Int(v))) => list.append(*v)?,
-                    (Kind::Float, Some(Value::Float(v))) => list.append(*v)?,
-                    (Kind::Text, Some(Value::Text(v))) => list.append(v)?,
-                    (_, other) => {
-                        return Err(runtime_error(format!(
-                            "internal error: run {:?}, column `{}` ({:?}) holds {other:?}",
-                            row.run(),
-                            column.name,
-                            column.kind
-                        )));
-                    }
-                }
-            }
-            out.push(list);
+        rows_to_columns(py, sweep.columns(), &rows)
+    }
+
+    /// Runs every run not yet in the store in `out_dir` (the store of
+    /// `orrery sweep --out`: created, or resumed when it holds this sweep;
+    /// another sweep's store is refused unless `fresh`) on `jobs` threads,
+    /// committing rows in atomic batches, then writes `rows.csv`. Returns
+    /// (outcome as JSON, every row of the store as column lists). Releases
+    /// the GIL.
+    #[pyo3(signature = (out_dir, jobs = None, fresh = false))]
+    fn run_to<'py>(
+        &self,
+        py: Python<'py>,
+        out_dir: PathBuf,
+        jobs: Option<usize>,
+        fresh: bool,
+    ) -> PyResult<(String, Vec<Bound<'py, PyList>>)> {
+        if jobs == Some(0) {
+            return Err(value_error("jobs must be at least 1 (or None: all cores)"));
         }
-        Ok(out)
+        let sweep = &self.sweep;
+        let (outcome, rows) = py.detach(|| {
+            guarded("the sweep", || {
+                let mut store = Store::for_sweep(&out_dir, sweep, fresh)
+                    .map_err(|e| value_error(e.to_string()))?;
+                let outcome = drive::drive(
+                    sweep,
+                    &mut store,
+                    jobs,
+                    Batching::default(),
+                    &mut |_, _| {},
+                )
+                .map_err(|e| {
+                    runtime_error(format!(
+                        "{e}; the rows committed so far are kept in {}: run again to resume",
+                        out_dir.display()
+                    ))
+                })?;
+                let rows = store.finish().map_err(|e| runtime_error(e.to_string()))?;
+                Ok((outcome, rows))
+            })
+        })?;
+        #[derive(Serialize)]
+        struct Outcome {
+            total: usize,
+            skipped: usize,
+            ran: usize,
+            failed: usize,
+            parts: usize,
+            elapsed_s: f64,
+        }
+        let json = to_json(&Outcome {
+            total: outcome.total,
+            skipped: outcome.skipped,
+            ran: outcome.ran,
+            failed: outcome.failed,
+            parts: outcome.parts,
+            elapsed_s: outcome.elapsed_s,
+        })?;
+        Ok((json, rows_to_columns(py, sweep.columns(), &rows)?))
     }
 
     fn __repr__(&self) -> String {
@@ -608,6 +649,187 @@ impl NativeSweep {
             self.sweep.len()
         )
     }
+}
+
+/// Rows as one Python list per column: `int` for Int, `float` or `None`
+/// (null) for Float, `str` for Text.
+fn rows_to_columns<'py>(
+    py: Python<'py>,
+    columns: &[Column],
+    rows: &[Row],
+) -> PyResult<Vec<Bound<'py, PyList>>> {
+    let mut out = Vec::with_capacity(columns.len());
+    for (c, column) in columns.iter().enumerate() {
+        let list = PyList::empty(py);
+        for row in rows {
+            match (column.kind, row.values.get(c)) {
+                (Kind::Int, Some(Value::Int(v))) => list.append(*v)?,
+                (Kind::Float, Some(Value::Float(v))) => list.append(*v)?,
+                (Kind::Text, Some(Value::Text(v))) => list.append(v)?,
+                (_, other) => {
+                    return Err(runtime_error(format!(
+                        "internal error: run {:?}, column `{}` ({:?}) holds {other:?}",
+                        row.run(),
+                        column.name,
+                        column.kind
+                    )));
+                }
+            }
+        }
+        out.push(list);
+    }
+    Ok(out)
+}
+
+/// Column lists (as [`rows_to_columns`] makes them, e.g. on a Dask worker)
+/// back into rows; `ValueError` for a value of the wrong type or lists of
+/// different lengths.
+fn columns_to_rows(columns: &[Column], values: &[Bound<'_, PyAny>]) -> PyResult<Vec<Row>> {
+    if values.len() != columns.len() {
+        return Err(value_error(format!(
+            "expected {} columns ({}), got {}",
+            columns.len(),
+            columns
+                .iter()
+                .map(|c| c.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            values.len()
+        )));
+    }
+    let mut lists: Vec<Vec<Bound<'_, PyAny>>> = Vec::with_capacity(values.len());
+    for v in values {
+        lists.push(v.try_iter()?.collect::<PyResult<Vec<_>>>()?);
+    }
+    let n = lists.first().map_or(0, Vec::len);
+    if let Some((c, l)) = columns.iter().zip(&lists).find(|(_, l)| l.len() != n) {
+        return Err(value_error(format!(
+            "column `{}` has {} values, `run` has {n}",
+            c.name,
+            l.len()
+        )));
+    }
+    (0..n)
+        .map(|i| {
+            let values = columns
+                .iter()
+                .zip(&lists)
+                .map(|(column, list)| {
+                    let item = &list[i];
+                    let value = match column.kind {
+                        Kind::Int => item.extract::<i64>().map(Value::Int),
+                        Kind::Float => item.extract::<Option<f64>>().map(|v| {
+                            // NaN is how pandas writes a null float.
+                            Value::Float(v.filter(|x| !x.is_nan()))
+                        }),
+                        Kind::Text => item.extract::<String>().map(Value::Text),
+                    };
+                    value.map_err(|_| {
+                        value_error(format!(
+                            "row {i}, column `{}`: expected {}, got {}",
+                            column.name,
+                            kind_name(column.kind),
+                            item.repr()
+                                .map_or_else(|_| "?".to_string(), |r| r.to_string())
+                        ))
+                    })
+                })
+                .collect::<PyResult<Vec<Value>>>()?;
+            Ok(Row { values })
+        })
+        .collect()
+}
+
+/// A sweep's store (the directory `orrery sweep --out` writes) open for
+/// writing rows computed elsewhere, e.g. by Dask workers: atomic Parquet
+/// parts, resumable, merged into `rows.csv` by `finish`.
+#[pyclass(module = "orrery._native", frozen)]
+struct NativeStore {
+    store: Mutex<Store>,
+}
+
+#[pymethods]
+impl NativeStore {
+    /// Opens (creates or resumes) the store of `sweep` in `dir`; another
+    /// sweep's store is refused unless `fresh` (which deletes its files).
+    #[staticmethod]
+    #[pyo3(signature = (dir, sweep, fresh = false))]
+    fn open(dir: PathBuf, sweep: &NativeSweep, fresh: bool) -> PyResult<NativeStore> {
+        let store =
+            Store::for_sweep(&dir, &sweep.sweep, fresh).map_err(|e| value_error(e.to_string()))?;
+        Ok(NativeStore {
+            store: Mutex::new(store),
+        })
+    }
+
+    /// The runs already in the store, ascending.
+    #[getter]
+    fn done(&self) -> PyResult<Vec<usize>> {
+        Ok(self.lock()?.done().iter().copied().collect())
+    }
+
+    /// The store's directory.
+    #[getter]
+    fn dir(&self) -> PyResult<PathBuf> {
+        Ok(self.lock()?.dir().to_path_buf())
+    }
+
+    /// Commits rows (one list per column, in column order) as one atomic
+    /// part. A run already in the store is an error and nothing is written.
+    fn commit(&self, py: Python<'_>, values: Vec<Bound<'_, PyAny>>) -> PyResult<()> {
+        let mut store = self.lock()?;
+        let rows = columns_to_rows(store.columns(), &values)?;
+        let store = &mut *store;
+        py.detach(|| {
+            guarded("commit", || {
+                store
+                    .commit(&rows)
+                    .map_err(|e| runtime_error(e.to_string()))
+            })
+        })
+    }
+
+    /// Writes `rows.csv` from every part and returns all rows, sorted by
+    /// run, as column lists.
+    fn finish<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyList>>> {
+        let store = self.lock()?;
+        let columns = store.columns().to_vec();
+        let rows = {
+            let store = &*store;
+            py.detach(|| {
+                guarded("finish", || {
+                    store.finish().map_err(|e| runtime_error(e.to_string()))
+                })
+            })?
+        };
+        rows_to_columns(py, &columns, &rows)
+    }
+}
+
+impl NativeStore {
+    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, Store>> {
+        self.store
+            .lock()
+            .map_err(|_| runtime_error("internal error: the store's lock is poisoned"))
+    }
+}
+
+/// The rows of the store in `dir` (any store `orrery sweep` or
+/// `Sweep.run_to` wrote, complete or not): (columns as (name, kind), column
+/// lists sorted by run).
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn read_store<'py>(
+    py: Python<'py>,
+    dir: PathBuf,
+) -> PyResult<(Vec<(String, &'static str)>, Vec<Bound<'py, PyList>>)> {
+    let columns = store::read_columns(&dir).map_err(|e| value_error(e.to_string()))?;
+    let rows = py.detach(|| store::read_rows(&dir).map_err(|e| value_error(e.to_string())))?;
+    let names = columns
+        .iter()
+        .map(|c| (c.name.clone(), kind_name(c.kind)))
+        .collect();
+    Ok((names, rows_to_columns(py, &columns, &rows)?))
 }
 
 fn kind_name(kind: Kind) -> &'static str {
@@ -640,6 +862,8 @@ fn built_in_scenarios() -> Vec<&'static str> {
 fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeModel>()?;
     m.add_class::<NativeSweep>()?;
+    m.add_class::<NativeStore>()?;
+    m.add_function(wrap_pyfunction!(read_store, m)?)?;
     m.add_function(wrap_pyfunction!(built_in_models, m)?)?;
     m.add_function(wrap_pyfunction!(built_in_scenarios, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
