@@ -34,9 +34,23 @@ target_dir=$(cargo metadata --format-version 1 --no-deps \
 wheels="$target_dir/wheels/orrery-python"
 rm -rf "$wheels"
 
+# First the CLI (built by .ci/fmu.sh already: nothing to do), then the
+# wheel: the other order would relink the CLI after the wheel build.
+echo "== cargo build --profile test --bin orrery (the CLI the tests compare with)"
+cargo build --profile test --bin orrery
+# ORRERY_BIN may name another build (a target directory shared by several
+# checkouts holds the last one linked at debug/orrery).
+export ORRERY_BIN="${ORRERY_BIN:-$target_dir/debug/orrery}"
+if [ ! -x "$ORRERY_BIN" ]; then
+    echo "error: $ORRERY_BIN was not built" >&2
+    exit 1
+fi
+
 # The wheel is built with the settings of the test profile (optimised, see
 # Cargo.toml), which `cargo test --workspace` has compiled every dependency
-# with already, so only orrery and the extension are left to compile. Not
+# with already, so only the workspace crates under the extension (orrery-fmu,
+# orrery: built for this package alone, cargo sees their dependencies
+# changed) and the extension itself are compiled: ~25 s on a quiet machine. Not
 # `--profile test` itself: maturin builds through `cargo rustc`, for which
 # the test profile means "compile the test harness" (an executable, not a
 # loadable module). The dev profile with the test profile's one difference
@@ -54,14 +68,6 @@ fi
 echo "built ${built[0]##*/}"
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
     --force-reinstall --no-deps "${built[0]}"
-
-echo "== cargo build --profile test --bin orrery (the CLI the tests compare with)"
-cargo build --profile test --bin orrery
-export ORRERY_BIN="$target_dir/debug/orrery"
-if [ ! -x "$ORRERY_BIN" ]; then
-    echo "error: $ORRERY_BIN was not built" >&2
-    exit 1
-fi
 
 # From the repository root: the tests import the installed wheel (the
 # python/orrery sources, without the compiled extension, are not on the path).
