@@ -142,3 +142,45 @@ def test_errors_raise_with_the_message(tmp_path):
     with pytest.raises(ValueError, match=r"store"):
         sweep.run_to(out)
     assert len(sweep.run_to(out, fresh=True)) == 12
+
+
+def test_the_readme_sweep_gives_identical_rows_from_the_cli_and_python(repo, tmp_path, orrery_bin):
+    """The README's 2-D sweep of the 4→5 shift (FC2 ramp × FC1 release,
+    100 runs): ``orrery sweep`` and ``Sweep.run`` give the same rows, value
+    for value, and every run shifts (its metrics are there)."""
+    path = repo / "sweeps" / "shift-4-5-ramps.toml"
+    sweep = orrery.Sweep(path)
+    assert len(sweep) >= 100
+    assert sweep.grid_shape is not None and len(sweep.grid_shape) == 2
+    python_rows = sweep.run(jobs=2)
+
+    out = tmp_path / "cli"
+    subprocess.run(
+        [str(orrery_bin), "sweep", str(path), "--out", str(out), "--no-plots", "--jobs", "2"],
+        check=True,
+        capture_output=True,
+    )
+    cli_rows = pd.read_parquet(out / "rows").sort_values("run").reset_index(drop=True)
+    assert list(cli_rows.columns) == list(python_rows.columns)
+    assert len(cli_rows) == len(python_rows) == len(sweep)
+    for name, kind in sweep.columns:
+        if kind == "float":
+            np.testing.assert_array_equal(
+                cli_rows[name].to_numpy(dtype=np.float64),
+                python_rows[name].to_numpy(dtype=np.float64),
+                err_msg=name,
+            )
+        elif kind == "int":
+            assert cli_rows[name].astype(np.int64).tolist() == python_rows[name].tolist(), name
+        else:
+            assert cli_rows[name].astype(str).tolist() == python_rows[name].astype(str).tolist(), name
+
+    assert (python_rows["status"] == "ok").all()
+    shift = python_rows["s1_shift_time_s"].to_numpy()
+    energy = python_rows["s1_energy_FC2_J"].to_numpy()
+    assert np.isfinite(shift).all() and np.isfinite(energy).all()
+    # A slower on-coming ramp (the first varied quantity) lengthens the
+    # shift: at the shortest FC1 release, shift time rises along the ramp axis.
+    n_ramp, n_release = sweep.grid_shape
+    along_ramp = shift.reshape(n_ramp, n_release)[:, 0]
+    assert np.all(np.diff(along_ramp) > 0), along_ramp
