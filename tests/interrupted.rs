@@ -3,8 +3,9 @@
 //! the middle of writing leave no partial final file, and the next run into
 //! the same directory removes the dead run's temporaries and writes
 //! complete results; the temporaries of a run that is still going (its lock
-//! held) are never touched. (Parameter sweeps, also named by the issue, do
-//! not exist yet.)
+//! held) are never touched. A killed `orrery sweep` is tested in
+//! `tests/sweep_cli.rs`: its store commits whole Parquet parts atomically
+//! and the next run resumes it.
 //!
 //! The kills are timed by watching the file system, not by sleeping: the
 //! child is killed as soon as its temporary appears, and an attempt in which

@@ -25,9 +25,9 @@
 //! * [`Staging`] collects the files of an output directory (`simulate`).
 //!
 //! `tests/interrupted.rs` kills `simulate` and `fmu` with SIGKILL in the
-//! middle of writing and checks what the next run leaves. (Parameter
-//! sweeps, which would write many runs into one directory, do not exist
-//! yet; they would stage each run the same way.)
+//! middle of writing and checks what the next run leaves. `orrery sweep`
+//! writes its many rows through its own store (`orrery::sweep::store`:
+//! atomic Parquet parts, resumed after a kill), not through this module.
 
 use super::CliError;
 use std::collections::BTreeSet;

@@ -1,4 +1,4 @@
-//! Calibration sweeps (issue 14): one model and base scenario, varied
+//! Calibration sweeps: one model and base scenario, varied
 //! quantities as grids, lists or Latin-hypercube samples, one row of
 //! parameters, shift-quality metrics and status per run.
 //!
