@@ -281,10 +281,11 @@ fn figures_of_every_metric_with_values() {
             drawn += 1;
         } else {
             assert!(!png.exists());
-            assert!(
-                report.contains(&format!("no figure of `{name}`")),
-                "{name}: {report}"
-            );
+            let note = report
+                .lines()
+                .find(|l| l.contains("that no run has a value of (all null)"))
+                .unwrap_or_else(|| panic!("no all-null note: {report}"));
+            assert!(note.contains(&format!("`{name}`")), "{name}: {report}");
         }
     }
     let figures = fs::read_dir(&out)

@@ -222,14 +222,15 @@ fn build(
     if varied_cols.is_empty() {
         notes.push("no metric figures: the sweep varies nothing".to_string());
     }
+    // Metrics no run has a value of (e.g. specific energies without
+    // friction areas): one note naming them all, not one line each.
+    let mut all_null = Vec::new();
     for &(m, name) in &metrics {
         if varied_cols.is_empty() {
             break;
         }
         if ok.iter().all(|r| float(r, m).is_none()) {
-            notes.push(format!(
-                "no figure of `{name}`: no run has a value (all null)"
-            ));
+            all_null.push(format!("`{name}`"));
             continue;
         }
         let stem = format!("{PREFIX}{}", file_stem(name));
@@ -279,6 +280,17 @@ fn build(
     match tradeoff(columns, &ok) {
         Ok(f) => figures.push(f),
         Err(note) => notes.push(note),
+    }
+    if !all_null.is_empty() {
+        notes.insert(
+            0,
+            format!(
+                "no figure of {} metric{} that no run has a value of (all null): {}",
+                all_null.len(),
+                if all_null.len() == 1 { "" } else { "s" },
+                all_null.join(", ")
+            ),
+        );
     }
     (figures, notes)
 }
