@@ -100,7 +100,9 @@ def test_distributed_rows_equal_the_single_machine_rows(client, tmp_path, orrery
         capture_output=True,
         text=True,
     )
-    assert "0 run now" in resumed.stdout and f"{len(sweep)} skipped" in resumed.stdout
+    assert "all runs already in the store, nothing to run" in resumed.stdout, resumed.stdout
+    after = pd.read_parquet(tmp_path / "dask" / "rows").sort_values("run").reset_index(drop=True)
+    assert_same_rows(after[list(distributed.columns)], distributed, sweep.columns)
 
 
 def test_resume_skips_committed_runs(client, tmp_path):
