@@ -128,8 +128,15 @@ impl Caller {
                         "parameter {index} not stored"
                     );
                 }
-                if !value.is_finite() && self.init {
+                // A non-finite value is refused as such, once the index is
+                // valid: the index is checked first (an out-of-range index
+                // with a NaN is ERR_INDEX).
+                let valid = u32::from(index) < orrery_fw_count(ORRERY_FW_PARAM);
+                if !value.is_finite() && self.init && valid {
                     assert_eq!(r, ORRERY_FW_ERR_NON_FINITE);
+                }
+                if self.init && !valid {
+                    assert_eq!(r, ORRERY_FW_ERR_INDEX);
                 }
             }
             Call::GetParam { index, null } => {
