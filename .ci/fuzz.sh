@@ -15,7 +15,7 @@ cd "$(dirname "$0")/.."
 
 CARGO_FUZZ_VERSION=0.13.2
 SECONDS_PER_TARGET="${FUZZ_SECONDS:-30}"
-ALL_TARGETS=(dsl_text dsl_structured scenario_toml fmu_calls firmware_c)
+ALL_TARGETS=(dsl_text dsl_structured scenario_toml sweep_toml fmu_calls firmware_c)
 if [ "$#" -gt 0 ]; then TARGETS=("$@"); else TARGETS=("${ALL_TARGETS[@]}"); fi
 
 fail() { echo "FUZZ FAILED: $*" >&2; exit 1; }
