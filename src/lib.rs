@@ -9,13 +9,15 @@
 //! * [`transmission!`] — compile a declaration inline;
 //! * [`models`] — the models of `models/*.gear`, compiled by the build script;
 //! * [`runtime`] — the integrators and the `System` trait;
-//! * [`compiler`] — the compiler as a library (analysis, listings, interpreter).
+//! * [`compiler`] — the compiler as a library (analysis, listings, interpreter);
+//! * [`report`] — the ratio table and statics as the front ends show them.
 
 pub use orrery_compiler as compiler;
 pub use orrery_macros::transmission;
 pub use orrery_runtime as runtime;
 
 pub mod catalog;
+pub mod report;
 pub mod sim;
 pub mod sweep;
 

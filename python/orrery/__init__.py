@@ -126,7 +126,7 @@ class Model:
         ``dof`` (degrees of freedom) and ``idle`` (engaged elements that carry
         no torque, a list).
         """
-        rows = json.loads(self._native.ratios_json(all_combinations))
+        rows = json.loads(self._native.ratios_json(all_combinations))["gears"]
         frame = pd.DataFrame(
             {
                 "gear": pd.Series([r["name"] for r in rows], dtype=str),
@@ -155,14 +155,14 @@ class Model:
         has no equilibrium, else empty). Everything NaN in a gear without a
         unique equilibrium.
         """
-        gears = json.loads(self._native.statics_json())
+        gears = json.loads(self._native.statics_json())["gears"]
         element_names: List[str] = []
         set_names: List[str] = []
         for g in gears:
             for name in g["engaged"]:
                 if name not in element_names:
                     element_names.append(name)
-            for name, _ in g["gearsets"]:
+            for name in g["gearsets"]:
                 if name not in set_names:
                     set_names.append(name)
         records = []
@@ -174,14 +174,15 @@ class Model:
                 "engaged": g["engaged"],
                 "idle": g["idle"],
             }
-            torques = dict((name, t) for name, t in g["elements"])
+            torques = g["elements"]
             for name in element_names:
                 rec[name] = torques.get(name, np.nan)
             rec["output"] = np.nan if g["output"] is None else g["output"]
-            sets = dict((name, t) for name, t in g["gearsets"])
+            sets = g["gearsets"]
             for name in set_names:
-                t = sets.get(name, [np.nan] * 3)
-                rec[f"{name}.sun"], rec[f"{name}.carrier"], rec[f"{name}.ring"] = t
+                t = sets.get(name, {})
+                for part in ("sun", "carrier", "ring"):
+                    rec[f"{name}.{part}"] = t.get(part, np.nan)
             rec["note"] = g.get("note") or ""
             records.append(rec)
         frame = pd.DataFrame.from_records(records)

@@ -17,7 +17,7 @@
 //! keep running).
 
 use orrery::catalog::{self, WithModel};
-use orrery::compiler::analysis::{kinematics, ratio_table, statics};
+use orrery::report::{RatioTable, StaticsTable};
 use orrery::sim::scenario::{BUILT_IN as BUILT_IN_SCENARIOS, RUN_UP};
 use orrery::sim::{EnergyAudit, Results, Scenario, SimError, energy_audit, simulate};
 use orrery::sweep::drive::{self, Batching};
@@ -117,33 +117,6 @@ enum ModelSource {
     BuiltIn(&'static str),
     /// Any `.gear` text: (origin, file name in diagnostics, text).
     Text(String, String, String),
-}
-
-/// One gear of [`NativeModel::ratios_json`].
-#[derive(Serialize)]
-struct GearRow<'a> {
-    name: &'a str,
-    elements: &'a [String],
-    ratio: Option<f64>,
-    dof: usize,
-    idle: &'a [String],
-}
-
-/// One gear of [`NativeModel::statics_json`]: the CLI's `statics --json`
-/// record.
-#[derive(Serialize)]
-struct GearStatics {
-    name: String,
-    engaged: Vec<String>,
-    ratio: Option<f64>,
-    dof: usize,
-    idle: Vec<String>,
-    /// (shift element, torque T per unit input torque, +T on its `to` member).
-    elements: Vec<(String, f64)>,
-    /// (gear set, [T sun, T carrier, T ring]).
-    gearsets: Vec<(String, [f64; 3])>,
-    output: Option<f64>,
-    note: Option<String>,
 }
 
 /// Sets parameters by name, checked against their bounds, then simulates.
@@ -281,18 +254,7 @@ impl NativeModel {
                 model.origin, topo.name
             )));
         }
-        let table = ratio_table(topo, all_combinations);
-        let rows: Vec<GearRow<'_>> = table
-            .iter()
-            .map(|g| GearRow {
-                name: &g.name,
-                elements: &g.elements,
-                ratio: g.ratio.filter(|r| r.is_finite()),
-                dof: g.dof,
-                idle: &g.idle,
-            })
-            .collect();
-        to_json(&rows)
+        to_json(&RatioTable::of(topo, all_combinations))
     }
 
     /// The static torques of every gear of the shift matrix per unit input
@@ -306,56 +268,7 @@ impl NativeModel {
                 model.origin, topo.name
             )));
         }
-        let names = |idx: &[usize]| -> Vec<String> {
-            idx.iter()
-                .filter_map(|&e| topo.shift_elements.get(e))
-                .map(|s| s.name.clone())
-                .collect()
-        };
-        let gears: Vec<GearStatics> = topo
-            .gears
-            .iter()
-            .map(|gear| {
-                let kin = kinematics(topo, &gear.elements);
-                let st = statics(topo, &gear.elements);
-                let note = st.is_none().then(|| {
-                    if kin.dof != 1 {
-                        format!("{} degrees of freedom (expected 1)", kin.dof)
-                    } else {
-                        "no unique static equilibrium (input or output held)".to_string()
-                    }
-                });
-                let (elements, gearsets, output) = match &st {
-                    Some(st) => (
-                        st.shift_torques
-                            .iter()
-                            .filter_map(|&(e, t)| {
-                                topo.shift_elements.get(e).map(|s| (s.name.clone(), t))
-                            })
-                            .collect(),
-                        topo.gearsets
-                            .iter()
-                            .zip(&st.gearset_torques)
-                            .map(|(set, t)| (set.name.clone(), *t))
-                            .collect(),
-                        Some(st.output_torque),
-                    ),
-                    None => (Vec::new(), Vec::new(), None),
-                };
-                GearStatics {
-                    name: gear.name.clone(),
-                    engaged: names(&gear.elements),
-                    ratio: kin.ratio.filter(|r| r.is_finite()),
-                    dof: kin.dof,
-                    idle: names(&kin.idle),
-                    elements,
-                    gearsets,
-                    output,
-                    note,
-                }
-            })
-            .collect();
-        to_json(&gears)
+        to_json(&StaticsTable::of(topo))
     }
 
     /// The model's parameters: (name, unit, declared value).

@@ -8,6 +8,7 @@ models/nine_speed.gear and models/simpson.gear), not from the Rust code.
 
 from __future__ import annotations
 
+import json
 import math
 import pathlib
 import subprocess
@@ -317,3 +318,22 @@ def test_simulate_errors(tmp_path):
     # A scenario of another model: its shift elements are not this model's.
     with pytest.raises(ValueError, match=r"scenario `shift-4-5`.*FC1"):
         orrery.Model("simpson").simulate("shift-4-5")
+
+
+@pytest.mark.parametrize("name", ["nine-speed", "simpson"])
+def test_ratios_and_statics_are_the_clis_json(name, orrery_bin):
+    # One record format for every front end (orrery::report): what the
+    # package parses is exactly what `orrery ratios/statics --json` prints.
+    model = orrery.Model(name)
+    for command, native in [
+        (["ratios"], model._native.ratios_json(False)),
+        (["ratios", "--all-combinations"], model._native.ratios_json(True)),
+        (["statics"], model._native.statics_json()),
+    ]:
+        cli = subprocess.run(
+            [str(orrery_bin), *command, name, "--json"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+        assert json.loads(native) == json.loads(cli), command

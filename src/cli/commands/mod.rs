@@ -12,7 +12,7 @@ mod sweep;
 use super::CliError;
 use super::args::Command;
 use orrery::compiler::topology::{GearData, Topology};
-use serde::ser::{Serialize, SerializeMap, Serializer};
+use serde::Serialize;
 
 /// Runs one subcommand.
 pub fn run(command: Command) -> Result<(), CliError> {
@@ -48,29 +48,6 @@ pub fn find_gear<'t>(topo: &'t Topology, name: &str) -> Result<&'t GearData, Cli
             ))
         }
     })
-}
-
-/// Names of shift elements by index.
-pub fn element_names(topo: &Topology, elements: &[usize]) -> Vec<String> {
-    elements
-        .iter()
-        .filter_map(|&e| topo.shift_elements.get(e))
-        .map(|s| s.name.clone())
-        .collect()
-}
-
-/// A JSON object whose keys keep the order given (serde_json's own map sorts
-/// them).
-pub struct OrderedMap<V>(pub Vec<(String, V)>);
-
-impl<V: Serialize> Serialize for OrderedMap<V> {
-    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut map = serializer.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            map.serialize_entry(k, v)?;
-        }
-        map.end()
-    }
 }
 
 /// Pretty JSON with a final newline.

@@ -10,7 +10,7 @@
 //! `--source`, the default model's flow is simulated (the paper's Fig. 4
 //! comes from a simulation), every other model's is static.
 
-use super::{element_names, find_gear, to_json};
+use super::{find_gear, to_json};
 use crate::cli::CliError;
 use crate::cli::args::{FlowSource, PowerflowArgs};
 use crate::cli::diagram::{FlowDiagram, dot, svg};
@@ -18,6 +18,7 @@ use crate::cli::model::{self, Model, WithModel};
 use crate::cli::output;
 use orrery::compiler::analysis::{PowerFlow, power_flow, static_port_powers, statics};
 use orrery::compiler::topology::{GearData, Topology};
+use orrery::report::element_names;
 use orrery::sim::{SimError, steady_state_power_flow};
 use serde::Serialize;
 

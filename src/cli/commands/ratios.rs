@@ -5,24 +5,7 @@ use super::{fmt_ratio, to_json};
 use crate::cli::CliError;
 use crate::cli::args::RatiosArgs;
 use crate::cli::{model, output};
-use orrery::compiler::analysis::{GearRatio, ratio_table};
-use serde::Serialize;
-
-/// One gear in the JSON output.
-#[derive(Serialize)]
-struct JsonGear<'a> {
-    name: &'a str,
-    elements: &'a [String],
-    ratio: Option<f64>,
-    dof: usize,
-    idle: &'a [String],
-}
-
-/// The JSON output: `{"gears":[…]}`.
-#[derive(Serialize)]
-struct JsonTable<'a> {
-    gears: Vec<JsonGear<'a>>,
-}
+use orrery::report::{RatioRow, RatioTable};
 
 /// Runs the command.
 pub fn run(args: &RatiosArgs) -> Result<(), CliError> {
@@ -34,23 +17,11 @@ pub fn run(args: &RatiosArgs) -> Result<(), CliError> {
             model.origin, topo.name
         )));
     }
-    let table = ratio_table(topo, args.all_combinations);
+    let table = RatioTable::of(topo, args.all_combinations);
     if args.json {
-        let json = JsonTable {
-            gears: table
-                .iter()
-                .map(|g| JsonGear {
-                    name: &g.name,
-                    elements: &g.elements,
-                    ratio: g.ratio.filter(|r| r.is_finite()),
-                    dof: g.dof,
-                    idle: &g.idle,
-                })
-                .collect(),
-        };
-        return output::stdout(&to_json(&json)?);
+        return output::stdout(&to_json(&table)?);
     }
-    output::stdout(&render_table(&table, args.all_combinations))
+    output::stdout(&render_table(&table.gears, args.all_combinations))
 }
 
 /// `FC1 carries no torque`, `FC1, FC3 carry no torque`.
@@ -63,7 +34,7 @@ fn idle_note(idle: &[String]) -> String {
 }
 
 /// The table as aligned text.
-fn render_table(table: &[GearRatio], all: bool) -> String {
+fn render_table(table: &[RatioRow], all: bool) -> String {
     let header = ["gear", "elements", "ratio", "dof", "idle"];
     let rows: Vec<[String; 5]> = table
         .iter()
@@ -71,7 +42,7 @@ fn render_table(table: &[GearRatio], all: bool) -> String {
             [
                 g.name.clone(),
                 g.elements.join(" "),
-                fmt_ratio(g.ratio.filter(|r| r.is_finite())),
+                fmt_ratio(g.ratio),
                 g.dof.to_string(),
                 idle_note(&g.idle),
             ]

@@ -2,101 +2,12 @@
 //! gear-set element and the output per unit input torque, in every gear of the
 //! shift matrix (system (2) with J·ω̇ = 0, lossless).
 
-use super::{OrderedMap, element_names, fmt_ratio, to_json};
+use super::{fmt_ratio, to_json};
 use crate::cli::CliError;
 use crate::cli::args::StaticsArgs;
 use crate::cli::{model, output};
-use orrery::compiler::analysis::{kinematics, statics};
 use orrery::compiler::topology::Topology;
-use serde::Serialize;
-
-/// T_a, T_b, T_c of one gear set.
-#[derive(Clone, Copy, Serialize)]
-struct SetTorques {
-    sun: f64,
-    carrier: f64,
-    ring: f64,
-}
-
-/// One gear of the JSON output.
-#[derive(Serialize)]
-struct GearStatics {
-    name: String,
-    engaged: Vec<String>,
-    ratio: Option<f64>,
-    dof: usize,
-    idle: Vec<String>,
-    /// Torque of every engaged shift element (+T on its `to` member).
-    elements: OrderedMap<f64>,
-    /// Torques each gear set exerts on its sun, carrier and ring members.
-    gearsets: OrderedMap<SetTorques>,
-    /// Load torque at the output.
-    output: Option<f64>,
-    /// Why there is no equilibrium, when there is none.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    note: Option<String>,
-}
-
-#[derive(Serialize)]
-struct JsonStatics {
-    unit: &'static str,
-    gears: Vec<GearStatics>,
-}
-
-/// The statics of every gear of the shift matrix.
-fn gear_statics(topo: &Topology) -> Vec<GearStatics> {
-    topo.gears
-        .iter()
-        .map(|gear| {
-            let kin = kinematics(topo, &gear.elements);
-            let st = statics(topo, &gear.elements);
-            let note = st.is_none().then(|| {
-                if kin.dof != 1 {
-                    format!("{} degrees of freedom (expected 1)", kin.dof)
-                } else {
-                    "no unique static equilibrium (input or output held)".to_string()
-                }
-            });
-            let (elements, gearsets, output) = match &st {
-                Some(st) => (
-                    st.shift_torques
-                        .iter()
-                        .filter_map(|&(e, t)| {
-                            topo.shift_elements.get(e).map(|s| (s.name.clone(), t))
-                        })
-                        .collect(),
-                    topo.gearsets
-                        .iter()
-                        .zip(&st.gearset_torques)
-                        .map(|(set, t)| {
-                            (
-                                set.name.clone(),
-                                SetTorques {
-                                    sun: t[0],
-                                    carrier: t[1],
-                                    ring: t[2],
-                                },
-                            )
-                        })
-                        .collect(),
-                    Some(st.output_torque),
-                ),
-                None => (Vec::new(), Vec::new(), None),
-            };
-            GearStatics {
-                name: gear.name.clone(),
-                engaged: element_names(topo, &gear.elements),
-                ratio: kin.ratio.filter(|r| r.is_finite()),
-                dof: kin.dof,
-                idle: element_names(topo, &kin.idle),
-                elements: OrderedMap(elements),
-                gearsets: OrderedMap(gearsets),
-                output,
-                note,
-            }
-        })
-        .collect()
-}
+use orrery::report::{GearStatics, StaticsTable};
 
 /// Runs the command.
 pub fn run(args: &StaticsArgs) -> Result<(), CliError> {
@@ -108,15 +19,11 @@ pub fn run(args: &StaticsArgs) -> Result<(), CliError> {
             model.origin, topo.name
         )));
     }
-    let gears = gear_statics(topo);
+    let table = StaticsTable::of(topo);
     if args.json {
-        let json = JsonStatics {
-            unit: "N·m per N·m of input torque",
-            gears,
-        };
-        return output::stdout(&to_json(&json)?);
+        return output::stdout(&to_json(&table)?);
     }
-    output::stdout(&render(topo, &gears))
+    output::stdout(&render(topo, &table.gears))
 }
 
 /// Three decimals, without `-0.000`.

@@ -1,0 +1,186 @@
+//! The shift matrix's static analyses as records: the ratio table and the
+//! static torques of every gear.
+//!
+//! Every front end shows the same records: `orrery ratios --json` and
+//! `orrery statics --json` print them, and the Python package returns the
+//! very same JSON text, so a field added here reaches both and the two can
+//! never disagree about what a gear holds. The analyses themselves
+//! (kinematics, statics: system (2) with J·ω̇ = 0) live in
+//! [`orrery_compiler::analysis`]; this module only names their results.
+
+use orrery_compiler::analysis::{kinematics, ratio_table, statics};
+use orrery_compiler::topology::Topology;
+use serde::Serialize;
+use serde::ser::{SerializeMap, Serializer};
+
+/// A JSON object whose keys keep the order given (serde_json's own map
+/// sorts them; a table's columns should follow the declaration).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OrderedMap<V>(pub Vec<(String, V)>);
+
+impl<V: Serialize> Serialize for OrderedMap<V> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+/// One row of the ratio table: a gear of the shift matrix, or a
+/// combination of shift elements that leaves one degree of freedom.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RatioRow {
+    /// The gear's name (or the combination's elements, joined).
+    pub name: String,
+    /// The engaged shift elements.
+    pub elements: Vec<String>,
+    /// Input over output speed; `None` where it is undefined (output held,
+    /// more than one degree of freedom).
+    pub ratio: Option<f64>,
+    /// Degrees of freedom left with these elements engaged.
+    pub dof: usize,
+    /// Engaged elements that carry no torque in this gear.
+    pub idle: Vec<String>,
+}
+
+/// The ratio table as `orrery ratios --json` prints it: `{"gears": [...]}`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RatioTable {
+    /// One row per gear (or combination).
+    pub gears: Vec<RatioRow>,
+}
+
+impl RatioTable {
+    /// The table of the shift matrix, or of every single-DOF combination of
+    /// shift elements when `all_combinations`.
+    pub fn of(topo: &Topology, all_combinations: bool) -> RatioTable {
+        let gears = ratio_table(topo, all_combinations)
+            .into_iter()
+            .map(|g| RatioRow {
+                name: g.name,
+                elements: g.elements,
+                ratio: g.ratio.filter(|r| r.is_finite()),
+                dof: g.dof,
+                idle: g.idle,
+            })
+            .collect();
+        RatioTable { gears }
+    }
+}
+
+/// The torques one gear set exerts on its sun, carrier and ring members
+/// (T_a, T_b, T_c of system (2)).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SetTorques {
+    /// On the sun, T_a.
+    pub sun: f64,
+    /// On the carrier, T_b.
+    pub carrier: f64,
+    /// On the ring, T_c.
+    pub ring: f64,
+}
+
+/// The static torques of one gear per unit input torque.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GearStatics {
+    /// The gear's name.
+    pub name: String,
+    /// The engaged shift elements.
+    pub engaged: Vec<String>,
+    /// Input over output speed, where defined.
+    pub ratio: Option<f64>,
+    /// Degrees of freedom left in this gear.
+    pub dof: usize,
+    /// Engaged elements that carry no torque.
+    pub idle: Vec<String>,
+    /// Torque of every engaged shift element (+T on its `to` member).
+    pub elements: OrderedMap<f64>,
+    /// Torques each gear set exerts on its members.
+    pub gearsets: OrderedMap<SetTorques>,
+    /// Load torque at the output (the ratio, without losses).
+    pub output: Option<f64>,
+    /// Why there is no equilibrium, when there is none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+/// The statics as `orrery statics --json` prints them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StaticsTable {
+    /// The unit of every torque.
+    pub unit: &'static str,
+    /// One entry per gear of the shift matrix.
+    pub gears: Vec<GearStatics>,
+}
+
+impl StaticsTable {
+    /// The statics of every gear of the shift matrix (lossless; unit torque
+    /// on the input, the load on the output).
+    pub fn of(topo: &Topology) -> StaticsTable {
+        let gears = topo
+            .gears
+            .iter()
+            .map(|gear| gear_statics(topo, &gear.name, &gear.elements));
+        StaticsTable {
+            unit: "N·m per N·m of input torque",
+            gears: gears.collect(),
+        }
+    }
+}
+
+/// Names of shift elements by index.
+pub fn element_names(topo: &Topology, elements: &[usize]) -> Vec<String> {
+    elements
+        .iter()
+        .filter_map(|&e| topo.shift_elements.get(e))
+        .map(|s| s.name.clone())
+        .collect()
+}
+
+/// The statics of one combination of engaged elements.
+fn gear_statics(topo: &Topology, name: &str, engaged: &[usize]) -> GearStatics {
+    let kin = kinematics(topo, engaged);
+    let st = statics(topo, engaged);
+    let note = st.is_none().then(|| {
+        if kin.dof != 1 {
+            format!("{} degrees of freedom (expected 1)", kin.dof)
+        } else {
+            "no unique static equilibrium (input or output held)".to_string()
+        }
+    });
+    let (elements, gearsets, output) = match &st {
+        Some(st) => (
+            st.shift_torques
+                .iter()
+                .filter_map(|&(e, t)| topo.shift_elements.get(e).map(|s| (s.name.clone(), t)))
+                .collect(),
+            topo.gearsets
+                .iter()
+                .zip(&st.gearset_torques)
+                .map(|(set, t)| {
+                    let torques = SetTorques {
+                        sun: t[0],
+                        carrier: t[1],
+                        ring: t[2],
+                    };
+                    (set.name.clone(), torques)
+                })
+                .collect(),
+            Some(st.output_torque),
+        ),
+        None => (Vec::new(), Vec::new(), None),
+    };
+    GearStatics {
+        name: name.to_string(),
+        engaged: element_names(topo, engaged),
+        ratio: kin.ratio.filter(|r| r.is_finite()),
+        dof: kin.dof,
+        idle: element_names(topo, &kin.idle),
+        elements: OrderedMap(elements),
+        gearsets: OrderedMap(gearsets),
+        output,
+        note,
+    }
+}
