@@ -329,11 +329,14 @@ pub fn csc_pattern<const D: usize>(
     (col_ptr, row_idx, entries)
 }
 
+/// Receives samples (t, x(t)).
+pub type SinkFn<'a, const D: usize> = &'a mut dyn FnMut(f64, &[f64; D]);
+
 /// Where [`Cvodes::advance`] hands out samples: every `dt`, `next` the
 /// index of the next sample time.
 pub struct Sampler<'a, const D: usize> {
     /// Receives (t, x(t)).
-    pub f: &'a mut dyn FnMut(f64, &[f64; D]),
+    pub f: SinkFn<'a, D>,
     /// The sample interval.
     pub dt: f64,
     /// The next sample is at `next · dt`.
@@ -629,7 +632,7 @@ pub fn integrate<S: System<D>, const D: usize>(
     x0: &[f64; D],
     stops: &[f64],
     opts: &CvodesOptions<'_>,
-    sink: Option<(&mut dyn FnMut(f64, &[f64; D]), f64)>,
+    sink: Option<(SinkFn<'_, D>, f64)>,
 ) -> Result<([f64; D], CvodesStats), String> {
     let mut cv = Cvodes::new(sys, x0, opts)?;
     let mut sampler = sink.map(|(f, dt)| {
