@@ -453,11 +453,29 @@ fn report(reference: &[[f64; N]], since: SystemTime) {
     }
 }
 
+/// The SUNDIALS library files this process loaded (from `/proc/self/maps`):
+/// Debian's are unoptimised, so which one ran belongs in the record.
+fn loaded_sundials() -> String {
+    let maps = std::fs::read_to_string("/proc/self/maps").unwrap_or_default();
+    let mut libs: Vec<&str> = maps
+        .lines()
+        .filter_map(|l| l.split_whitespace().nth(5))
+        .filter(|p| p.contains("libsundials"))
+        .collect();
+    libs.dedup();
+    if libs.is_empty() {
+        "unknown (no /proc/self/maps)".into()
+    } else {
+        libs.join(", ")
+    }
+}
+
 fn main() {
     let since = SystemTime::now();
     let args: Vec<String> = std::env::args().collect();
     let benchmarking = args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--test");
     println!("Load average at the start of the run: {}.", loadavg());
+    println!("SUNDIALS libraries loaded: {}.", loaded_sundials());
     let reference = reference();
     let mut c = Criterion::default()
         .without_plots()
