@@ -1,7 +1,7 @@
 //! The `orrery` command line, end to end: bad input gives one clear message
 //! and exit status 1 (2 for usage errors) and leaves nothing half-written;
 //! the analyses reproduce the reference numbers of the nine-speed gearbox
-//! (shared/reference/nine_speed.md).
+//! (docs/reference/nine-speed.md).
 
 use assert_cmd::Command;
 use std::fs;

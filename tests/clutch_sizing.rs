@@ -1,4 +1,4 @@
-//! The clutch geometry of models/nine_speed.gear follows nine_speed.md's
+//! The clutch geometry of models/nine_speed.gear follows docs/reference/nine-speed.md's
 //! sizing rule, checked with the project's statics analysis: at 20 bar and
 //! μ = 0.125 each element's static capacity is 1.3 × the largest torque it
 //! carries in any gear with 700 N·m at the input.
@@ -26,7 +26,7 @@ fn every_element_holds_1_3_times_its_largest_static_torque() {
             s.required
         );
     }
-    // The largest torques are the reference table's (nine_speed.md): FC4 in
+    // The largest torques are the reference table's (docs/reference/nine-speed.md): FC4 in
     // reverse 7.963, FC1 and FC3 3.905, FC6 1.370 in 3rd, FC5 1.144 in 7th,
     // FC2 1.012.
     let get = |n: &str| sizing.iter().find(|s| s.name == n).unwrap();

@@ -307,7 +307,7 @@ fn full_throttle_reaches_all_nine_gears_in_order() {
 
 #[test]
 fn fifth_gear_element_powers_match_the_paper_from_the_simulated_steady_state() {
-    // nine_speed.md / paper Fig. 4: fractions of input power flowing from
+    // docs/reference/nine-speed.md / paper Fig. 4: fractions of input power flowing from
     // the member into the gear-set element.
     let expected = [
         ("EG2", "sun", 0.20),

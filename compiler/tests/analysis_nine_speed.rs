@@ -1,5 +1,5 @@
 //! The analysis stage on the paper's nine-speed gearbox (system (2)), with
-//! the topology built by hand from `shared/reference/nine_speed.md` (the
+//! the topology built by hand from `docs/reference/nine-speed.md` (the
 //! parser is developed separately; this keeps the analysis tests independent
 //! of it).
 
@@ -14,7 +14,7 @@ use orrery_compiler::topology::{
 use petgraph::graph::UnGraph;
 use proc_macro2::Span;
 
-/// The nine-speed gearbox of nine_speed.md as a resolved [`Topology`].
+/// The nine-speed gearbox of docs/reference/nine-speed.md as a resolved [`Topology`].
 mod nine_speed {
     use super::*;
 
@@ -229,7 +229,7 @@ mod nine_speed {
         }
     }
 
-    /// The topology with the shift matrix of nine_speed.md.
+    /// The topology with the shift matrix of docs/reference/nine-speed.md.
     pub fn topology() -> Topology {
         let gears: Vec<(&str, Vec<&str>)> =
             GEARS.iter().map(|(n, els)| (*n, els.to_vec())).collect();
@@ -243,7 +243,7 @@ mod nine_speed {
     }
 }
 
-/// Kinematic ratios of nine_speed.md (i = ω_in / ω_out).
+/// Kinematic ratios of docs/reference/nine-speed.md (i = ω_in / ω_out).
 const RATIOS: [(&str, f64); 10] = [
     ("R", -5.9512),
     ("1", 5.5970),
@@ -257,7 +257,7 @@ const RATIOS: [(&str, f64); 10] = [
     ("9", 0.6593),
 ];
 
-/// Static shift-element torques per unit input torque of nine_speed.md.
+/// Static shift-element torques per unit input torque of docs/reference/nine-speed.md.
 const TORQUES: [(&str, [(&str, f64); 3]); 10] = [
     ("R", [("FC2", 1.012), ("FC3", 3.905), ("FC4", -7.963)]),
     ("1", [("FC1", -3.905), ("FC2", 1.012), ("FC4", 7.489)]),

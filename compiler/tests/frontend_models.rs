@@ -8,12 +8,12 @@
 use orrery_compiler::topology::Topology;
 
 /// The paper's nine-speed gearbox with its driveline (see
-/// `shared/reference/nine_speed.md`).
+/// `docs/reference/nine-speed.md`).
 pub const NINE_SPEED: &str = r#"
 /// Nine-speed gearbox of the paper, system (2).
 pub model NineSpeed;
 
-// Engineering estimates (see nine_speed.md), kept in one place.
+// Engineering estimates (see docs/reference/nine-speed.md), kept in one place.
 const C_B = 5e5;
 const BAR = 1e5;
 

@@ -51,7 +51,7 @@ pub(crate) fn gearset_row(topo: &Topology, g: usize) -> Vec<f64> {
 
 /// The constraint row of an engaged shift element `s`: ω_from − ω_to = 0
 /// (ω_from = 0 for a brake). Its torque T enters the member balances as
-/// −T·row, i.e. +T on `to` and −T on `from` (DESIGN.md).
+/// −T·row, i.e. +T on `to` and −T on `from` (as in the paper's system (2)).
 pub(crate) fn shift_row(topo: &Topology, s: usize) -> Vec<f64> {
     let mut row = vec![0.0; topo.members.len()];
     if let Some(element) = topo.shift_elements.get(s) {

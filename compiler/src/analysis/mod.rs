@@ -11,7 +11,8 @@
 //! - [`powerflow`](mod@powerflow): port powers, and the power-flow graph with its splits,
 //!   merges and circulation loops (the paper's Fig. 4).
 //!
-//! Sign conventions are DESIGN.md's: a clutch `from X to Y` exerts +T on Y and
+//! Sign conventions (those of the member balances of the paper's system (2)):
+//! a clutch `from X to Y` exerts +T on Y and
 //! −T on X, a gear set exerts T_port = −n_port·λ on its members, a port power
 //! is positive when it flows from the member into the element.
 

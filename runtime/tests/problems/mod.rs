@@ -1,7 +1,7 @@
 //! The stiff test problems of the Bari test set (HIRES, ROBER, VDPOL,
 //! POLLU), written by hand with analytic Jacobians, their reference
 //! solutions and the baseline counts of Hairer's `rodas.f`
-//! (`/work/shared/reference/stiff_problems.md`), plus a non-autonomous
+//! (`docs/reference/stiff-problems.md`), plus a non-autonomous
 //! problem with a known exact solution.
 #![allow(dead_code)]
 // Reference digits as published; loops over components index several arrays.
