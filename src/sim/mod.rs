@@ -12,6 +12,8 @@ pub mod run;
 pub mod scenario;
 
 pub use powerflow::steady_state_power_flow;
-pub use results::{Column, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats};
+pub use results::{
+    Column, CsvRows, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats,
+};
 pub use run::{EnergyAudit, SimError, energy_audit, model_topology, simulate};
 pub use scenario::Scenario;

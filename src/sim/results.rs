@@ -3,7 +3,7 @@
 //! and the integrator's statistics.
 
 use serde::Serialize;
-use std::io::Write;
+use std::io::{self, Write};
 
 /// A sampled quantity.
 #[derive(Clone, Debug, Serialize)]
@@ -187,26 +187,196 @@ impl Results {
     }
 
     /// Writes all samples as CSV: a header row `t,omega_in,…`, one row per
-    /// sample.
+    /// sample (through [`CsvRows`], the writer `orrery simulate` streams its
+    /// rows into while the run goes on, so both write the same bytes).
     pub fn write_csv<W: Write>(&self, out: W) -> Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(self.columns.iter().map(|c| c.name.as_str()))?;
-        // Shortest round-tripping decimals (ryu), written straight into the
-        // CSV writer: formatting through `Display` and a String per field
-        // was most of the time of a long run's `orrery simulate`.
-        let mut buf = ryu::Buffer::new();
+        let mut w = CsvRows::new(out, &self.columns)?;
+        let mut row = vec![0.0; self.data.len()];
         for k in 0..self.len() {
-            for col in &self.data {
-                w.write_field(buf.format(col[k]))?;
+            for (v, col) in row.iter_mut().zip(&self.data) {
+                *v = col[k];
             }
-            w.write_record(None::<&[u8]>)?;
+            w.row(&row)?;
         }
-        w.flush()?;
+        w.finish()?;
         Ok(())
     }
 
     /// Events of one kind.
     pub fn events_of(&self, kind: &str) -> impl Iterator<Item = &Event> {
         self.events.iter().filter(move |e| e.kind == kind)
+    }
+}
+
+/// Writes samples as CSV rows as they come: the header through the `csv`
+/// crate (a column name may need quoting), then each row's numbers as their
+/// shortest round-tripping decimals (`ryu`), comma-separated, `\n`-ended —
+/// the bytes `csv::Writer` writes for them, as a `ryu` number never
+/// contains a delimiter, quote or line break, so it is never quoted
+/// (checked against `csv::Writer` in the tests below).
+///
+/// Formatting a long run's 1.4 M numbers was most of `orrery simulate`'s
+/// time after the integration; a number that repeats the previous row's in
+/// its column (constant inputs, the gear, a locked element's zero slip:
+/// about a fifth of them in the full-throttle run) is copied instead of
+/// formatted again, and every row is assembled in one reused buffer.
+pub struct CsvRows<W: Write> {
+    out: W,
+    /// Bytes written so far (header included).
+    written: u64,
+    line: Vec<u8>,
+    ryu: ryu::Buffer,
+    /// Per column: the bits of its previous number and that number's text.
+    last: Vec<(u64, Vec<u8>)>,
+}
+
+impl<W: Write> CsvRows<W> {
+    /// Writes the header row of `columns` to `out`.
+    pub fn new(mut out: W, columns: &[Column]) -> io::Result<CsvRows<W>> {
+        let mut header = csv::Writer::from_writer(Vec::new());
+        header
+            .write_record(columns.iter().map(|c| c.name.as_str()))
+            .map_err(io::Error::other)?;
+        let header = header.into_inner().map_err(|e| e.into_error())?;
+        out.write_all(&header)?;
+        Ok(CsvRows {
+            out,
+            written: header.len() as u64,
+            line: Vec::new(),
+            ryu: ryu::Buffer::new(),
+            last: vec![(0, Vec::new()); columns.len()],
+        })
+    }
+
+    /// Writes one row: a number per column, in column order.
+    pub fn row(&mut self, values: &[f64]) -> io::Result<()> {
+        debug_assert_eq!(values.len(), self.last.len(), "one number per column");
+        self.line.clear();
+        for (i, (&v, (bits, text))) in values.iter().zip(&mut self.last).enumerate() {
+            if i > 0 {
+                self.line.push(b',');
+            }
+            // An empty text is a column not formatted yet (ryu never
+            // writes an empty number).
+            if v.to_bits() != *bits || text.is_empty() {
+                *bits = v.to_bits();
+                text.clear();
+                text.extend_from_slice(self.ryu.format(v).as_bytes());
+            }
+            self.line.extend_from_slice(text);
+        }
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)?;
+        self.written += self.line.len() as u64;
+        Ok(())
+    }
+
+    /// Bytes written to the output so far.
+    pub fn bytes_written(&self) -> u64 {
+        self.written
+    }
+
+    /// The output, to flush or sync it between rows.
+    pub fn get_mut(&mut self) -> &mut W {
+        &mut self.out
+    }
+
+    /// Flushes the output and returns it.
+    pub fn finish(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn columns(names: &[&str]) -> Vec<Column> {
+        names
+            .iter()
+            .map(|n| Column {
+                name: n.to_string(),
+                unit: String::new(),
+            })
+            .collect()
+    }
+
+    /// What `csv::Writer` writes for these rows, every number formatted by
+    /// `ryu` into a field of its own (how results.csv was written before
+    /// [`CsvRows`]).
+    fn by_csv_writer(names: &[&str], rows: &[Vec<f64>]) -> Vec<u8> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(names).unwrap();
+        for row in rows {
+            w.write_record(
+                row.iter()
+                    .map(|v| ryu::Buffer::new().format(*v).to_string()),
+            )
+            .unwrap();
+        }
+        w.into_inner().unwrap()
+    }
+
+    #[test]
+    fn rows_are_the_bytes_of_the_csv_writer() {
+        // Names that must be quoted, and numbers of every shape ryu has:
+        // zero and −0, integers, exponents both ways, subnormals, extremes,
+        // NaN and ±∞; repeated numbers (the cache) and a repeat that differs
+        // only in sign or NaN-ness.
+        let names = ["t", "a,b", "say \"hi\"", "line\nbreak", "x"];
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.0,
+            0.1,
+            1e-7,
+            123456789012345680.0,
+            1e16,
+            1.5e300,
+            -2.5e-300,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            std::f64::consts::PI,
+        ];
+        let mut rows = Vec::new();
+        for (k, &s) in specials.iter().enumerate() {
+            rows.push(vec![k as f64 * 0.01, s, 1.0, -s, s * 3.0]);
+            rows.push(vec![k as f64 * 0.01 + 0.005, s, 1.0, s, -s]);
+        }
+        let mut w = CsvRows::new(Vec::new(), &columns(&names)).unwrap();
+        for row in &rows {
+            w.row(row).unwrap();
+        }
+        assert_eq!(w.bytes_written(), by_csv_writer(&names, &rows).len() as u64);
+        let ours = w.finish().unwrap();
+        assert_eq!(
+            String::from_utf8(ours).unwrap(),
+            String::from_utf8(by_csv_writer(&names, &rows)).unwrap()
+        );
+    }
+
+    #[test]
+    fn results_write_the_same_bytes() {
+        let names = ["t", "v"];
+        let r = Results {
+            scenario: "s".into(),
+            model: "m".into(),
+            columns: columns(&names),
+            data: vec![vec![0.0, 0.5, 1.0], vec![2.0, 2.0, -0.0]],
+            events: Vec::new(),
+            stats: RunStats::default(),
+            layout: Layout::default(),
+        };
+        let mut out = Vec::new();
+        r.write_csv(&mut out).unwrap();
+        assert_eq!(out, b"t,v\n0.0,2.0\n0.5,2.0\n1.0,-0.0\n");
+        let rows = vec![vec![0.0, 2.0], vec![0.5, 2.0], vec![1.0, -0.0]];
+        assert_eq!(out, by_csv_writer(&names, &rows));
     }
 }
