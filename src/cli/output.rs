@@ -312,6 +312,8 @@ pub struct Staging {
     created: Vec<PathBuf>,
     /// This process's claim on `out`, taken before `tmp` is made.
     claim: Option<Claim>,
+    /// Files of [`Staging::create`] not yet [finished](Staging::finished).
+    unfinished: usize,
     /// Set by a successful commit.
     done: bool,
 }
@@ -343,6 +345,7 @@ impl Staging {
             staged: Vec::new(),
             created: Vec::new(),
             claim: None,
+            unfinished: 0,
             done: false,
         };
         for dir in missing {
@@ -409,6 +412,40 @@ impl Staging {
         Ok(())
     }
 
+    /// Creates the staged file `name` for a writer that runs alongside the
+    /// command (on another thread: `simulate` writes `results.csv` while
+    /// the run goes on) and reserves its place among the staged files.
+    /// [`Staging::commit`] refuses to run until the returned [`Unfinished`]
+    /// is handed back through [`Staging::finished`], which the caller does
+    /// only once the writer has written and synced the whole file.
+    pub fn create(&mut self, name: &str) -> Result<(fs::File, Unfinished), CliError> {
+        let file = fs::File::create(self.tmp.join(name)).map_err(|e| {
+            CliError::new(format!(
+                "cannot write `{}`: {e}",
+                self.out.join(name).display()
+            ))
+        })?;
+        self.staged.push(PathBuf::from(name));
+        self.unfinished += 1;
+        Ok((
+            file,
+            Unfinished {
+                name: name.to_string(),
+            },
+        ))
+    }
+
+    /// Marks a file of [`Staging::create`] complete.
+    pub fn finished(&mut self, file: Unfinished) {
+        debug_assert!(self.staged.iter().any(|p| *p == Path::new(&file.name)));
+        self.unfinished -= 1;
+    }
+
+    /// The final path of the staged file `name` (for messages).
+    pub fn final_path(&self, name: &str) -> PathBuf {
+        self.out.join(name)
+    }
+
     /// Registers a file a renderer wrote under [`Staging::scratch`].
     /// The path may be absolute or relative to [`Staging::scratch`]; returns
     /// it relative to the output directory.
@@ -430,6 +467,13 @@ impl Staging {
     /// Moves every staged file to its place in the output directory and
     /// returns the final paths.
     pub fn commit(mut self) -> Result<Vec<PathBuf>, CliError> {
+        if self.unfinished > 0 {
+            return Err(CliError::new(format!(
+                "internal error: {} staged file(s) in `{}` not finished; nothing was written",
+                self.unfinished,
+                self.out.display()
+            )));
+        }
         // Everything that can be checked is checked before the first rename.
         for relative in &self.staged {
             let target = self.out.join(relative);
@@ -456,6 +500,105 @@ impl Staging {
         self.done = true;
         let _ = fs::remove_dir_all(&self.tmp);
         Ok(finals)
+    }
+}
+
+/// A staged file that [`Staging::create`] made and whose writer has not
+/// finished it yet; give it back with [`Staging::finished`].
+#[must_use = "a staged file must be finished before the commit"]
+#[derive(Debug)]
+pub struct Unfinished {
+    name: String,
+}
+
+/// How many bytes [`EarlySync`] lets accumulate before it hands them to the
+/// disk.
+pub const EARLY_SYNC_BYTES: u64 = 4 << 20;
+
+/// A buffered file whose data goes to the disk while it is being written:
+/// every [`EARLY_SYNC_BYTES`] a background thread syncs what has been
+/// written so far (`fdatasync` on a second handle of the file), so the
+/// writer keeps going and the sync of [`EarlySync::finish`] — without which
+/// the file must not be renamed to its final name — has only the tail left.
+/// A 24 MB `results.csv` synced in one piece at the end took 0.1–0.2 s of
+/// the full-throttle run's wall time.
+pub struct EarlySync {
+    out: BufWriter<fs::File>,
+    since_sync: u64,
+    /// Wakes the syncer; `None` once it has stopped or is stopping.
+    wake: Option<std::sync::mpsc::Sender<()>>,
+    syncer: Option<std::thread::JoinHandle<io::Result<()>>>,
+}
+
+impl EarlySync {
+    /// Wraps `file` (opened for writing).
+    pub fn new(file: fs::File) -> io::Result<EarlySync> {
+        let second = file.try_clone()?;
+        let (wake, woken) = std::sync::mpsc::channel::<()>();
+        let syncer = std::thread::Builder::new()
+            .name("sync".into())
+            .spawn(move || {
+                while woken.recv().is_ok() {
+                    // Requests that came in meanwhile are served by this sync.
+                    while woken.try_recv().is_ok() {}
+                    second.sync_data()?;
+                }
+                Ok(())
+            })?;
+        Ok(EarlySync {
+            out: BufWriter::with_capacity(1 << 18, file),
+            since_sync: 0,
+            wake: Some(wake),
+            syncer: Some(syncer),
+        })
+    }
+
+    /// Stops the syncer and returns its result.
+    fn stop_syncer(&mut self) -> io::Result<()> {
+        self.wake = None;
+        match self.syncer.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(io::Error::other("the sync thread panicked")),
+            None => Ok(()),
+        }
+    }
+
+    /// Writes out the buffer and syncs the whole file (data and metadata):
+    /// after this the file may be renamed into place.
+    pub fn finish(mut self) -> io::Result<()> {
+        self.out.flush()?;
+        self.stop_syncer()?;
+        self.out.get_ref().sync_all()
+    }
+}
+
+impl Write for EarlySync {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.out.write(buf)?;
+        self.since_sync += n as u64;
+        if self.since_sync >= EARLY_SYNC_BYTES {
+            self.since_sync = 0;
+            self.out.flush()?;
+            // A syncer that failed has ended; its error comes from `finish`.
+            if let Some(wake) = &self.wake
+                && wake.send(()).is_err()
+            {
+                self.wake = None;
+            }
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+impl Drop for EarlySync {
+    fn drop(&mut self) {
+        // Unfinished (a failed run): the file is discarded by whoever staged
+        // it; only the thread is ended.
+        let _ = self.stop_syncer();
     }
 }
 

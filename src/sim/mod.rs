@@ -15,5 +15,7 @@ pub use powerflow::steady_state_power_flow;
 pub use results::{
     Column, CsvRows, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats,
 };
-pub use run::{EnergyAudit, SimError, energy_audit, model_topology, simulate};
+pub use run::{
+    EnergyAudit, SampleSink, SimError, energy_audit, model_topology, simulate, simulate_streaming,
+};
 pub use scenario::Scenario;

@@ -885,6 +885,10 @@ struct Recorder<'a, M> {
     sample_interval: f64,
     duration: f64,
     data: Vec<Vec<f64>>,
+    /// The sample being recorded, one value per column.
+    row: Vec<f64>,
+    /// Gets every row as it is recorded.
+    sink: &'a mut dyn SampleSink,
     events: Vec<Event>,
     locked: Vec<bool>,
     gear: Option<usize>,
@@ -1024,30 +1028,25 @@ impl<'m, M: Model> DynObserver<Plant<'m, M>> for Recorder<'_, M> {
         self.outputs(t, x);
         let (accel, jerk) = self.motion(t, x);
         let info = self.info;
-        let mut c = 0;
-        let mut push = |data: &mut Vec<Vec<f64>>, v: f64| {
-            data[c].push(v);
-            c += 1;
-        };
-        push(&mut self.data, t);
-        for &v in x {
-            push(&mut self.data, v);
-        }
-        for &v in &self.u {
-            push(&mut self.data, v);
-        }
-        for &v in &self.out {
-            push(&mut self.data, v);
-        }
-        push(&mut self.data, accel);
-        push(&mut self.data, jerk);
-        push(&mut self.data, x[info.speed(info.input_member)] / RPM);
-        push(&mut self.data, x[info.speed(info.output_member)] / RPM);
+        let row = &mut self.row;
+        row.clear();
+        row.push(t);
+        row.extend_from_slice(x);
+        row.extend_from_slice(&self.u);
+        row.extend_from_slice(&self.out);
+        row.push(accel);
+        row.push(jerk);
+        row.push(x[info.speed(info.input_member)] / RPM);
+        row.push(x[info.speed(info.output_member)] / RPM);
         if let Some(veh) = &info.vehicle {
-            push(&mut self.data, x[veh.velocity] * KMH);
+            row.push(x[veh.velocity] * KMH);
         }
-        let g = self.gear.map_or(f64::NAN, |g| self.gear_numbers[g]);
-        push(&mut self.data, g);
+        row.push(self.gear.map_or(f64::NAN, |g| self.gear_numbers[g]));
+        debug_assert_eq!(row.len(), self.data.len(), "a value per column");
+        for (col, &v) in self.data.iter_mut().zip(row.iter()) {
+            col.push(v);
+        }
+        self.sink.sample(row);
         // Lock / unlock events.
         for (i, e) in info.elements.iter().enumerate() {
             let (slip, force) = (self.out[e.slip], self.out[e.clamp_force]);
@@ -1274,6 +1273,37 @@ pub fn simulate<M: Model>(
     scenario: &Scenario,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Results, SimError> {
+    simulate_streaming(model, scenario, progress, &mut ())
+}
+
+/// Receives the samples of a [`simulate_streaming`] run as they are
+/// recorded, so that they can be written out while the integration goes on
+/// (`orrery simulate` formats `results.csv` on a second thread) instead of
+/// after it.
+pub trait SampleSink {
+    /// The columns of the run, once, before the first sample.
+    fn columns(&mut self, columns: &[Column]);
+    /// One sample: a value per column, the row the run appends to
+    /// [`Results::data`].
+    fn sample(&mut self, row: &[f64]);
+}
+
+/// No sink: [`simulate`].
+impl SampleSink for () {
+    fn columns(&mut self, _: &[Column]) {}
+    fn sample(&mut self, _: &[f64]) {}
+}
+
+/// [`simulate`], handing every sample to `sink` as it is recorded as well.
+/// The [`Results`] are the same; a run that fails has handed `sink` the
+/// samples before the failure, so whatever the sink made of them is
+/// incomplete and must be discarded.
+pub fn simulate_streaming<M: Model>(
+    model: &M,
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(f64),
+    sink: &mut dyn SampleSink,
+) -> Result<Results, SimError> {
     scenario.validate().map_err(|message| SimError::Scenario {
         scenario: scenario.name.clone(),
         message,
@@ -1336,6 +1366,16 @@ pub fn simulate<M: Model>(
     };
     let mut integrator = DynIntegrator::new(opts).map_err(integration_error)?;
     let (cols, layout) = columns(&info, &table);
+    sink.columns(&cols);
+    // Room for every sample (the last at or before the duration, and one
+    // spare for rounding), so the columns do not grow by copying; capped,
+    // for a scenario with an absurd sample count.
+    let expected = (scenario.duration / scenario.sample_interval).floor() + 2.0;
+    let capacity = if expected.is_finite() {
+        (expected as usize).min((1 << 24) / cols.len().max(1))
+    } else {
+        0
+    };
     let mut sys = Plant {
         model,
         n,
@@ -1356,7 +1396,11 @@ pub fn simulate<M: Model>(
         profiles: resolved.profiles.clone(),
         sample_interval: scenario.sample_interval,
         duration: scenario.duration,
-        data: vec![Vec::new(); cols.len()],
+        data: (0..cols.len())
+            .map(|_| Vec::with_capacity(capacity))
+            .collect(),
+        row: Vec::with_capacity(cols.len()),
+        sink,
         events: Vec::new(),
         locked,
         gear: resolved.gear,

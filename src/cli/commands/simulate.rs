@@ -8,14 +8,18 @@ use super::to_json;
 use crate::cli::CliError;
 use crate::cli::args::SimulateArgs;
 use crate::cli::model::{self, WithModel};
-use crate::cli::output::{self, Staging};
+use crate::cli::output::{self, EarlySync, Staging};
 use orrery::compiler::topology::Topology;
 use orrery::sim::metrics::{ShiftMetrics, shift_metrics};
 use orrery::sim::scenario::{BUILT_IN, RUN_UP};
-use orrery::sim::{EnergyAudit, Results, Scenario, SimError, energy_audit, simulate};
+use orrery::sim::{
+    Column, CsvRows, EnergyAudit, Results, SampleSink, Scenario, SimError, energy_audit,
+    simulate_streaming,
+};
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc;
 use std::time::Instant;
 
 const RESULTS: &str = "results.csv";
@@ -62,16 +66,116 @@ fn load_scenario(spec: &Path, topo: &Topology) -> Result<Scenario, CliError> {
 struct Run<'a> {
     scenario: &'a Scenario,
     progress: &'a Progress,
+    /// Gets the samples as they are recorded (for `results.csv`).
+    rows: &'a mut RowSender,
 }
 
 impl WithModel for Run<'_> {
     type Output = Result<(Results, Option<EnergyAudit>), SimError>;
 
     fn run<M: orrery::runtime::Model + Clone + Send>(self, m: &M) -> Self::Output {
-        let results = simulate(m, self.scenario, &mut |t| self.progress.update(t))?;
+        let results = simulate_streaming(
+            m,
+            self.scenario,
+            &mut |t| self.progress.update(t),
+            self.rows,
+        )?;
         let audit = energy_audit(m, &results);
         Ok((results, audit))
     }
+}
+
+/// What the run sends the thread that writes `results.csv`.
+enum Rows {
+    /// The columns (the header), first.
+    Columns(Vec<Column>),
+    /// Samples, row after row.
+    Batch(Vec<f64>),
+    /// The run is complete: finish and sync the file. Without it (the run
+    /// failed and the sender is dropped) the file is left unfinished, and
+    /// the staging directory it is in is removed.
+    Done,
+}
+
+/// Samples per message to the writer thread.
+const BATCH_ROWS: usize = 64;
+
+/// The run's end of the channel to the `results.csv` writer: the samples,
+/// in batches. A send to a writer that has stopped (an I/O error, which it
+/// returns when joined) is dropped.
+struct RowSender {
+    tx: mpsc::Sender<Rows>,
+    batch: Vec<f64>,
+    width: usize,
+}
+
+impl RowSender {
+    fn send(&mut self, msg: Rows) {
+        let _ = self.tx.send(msg);
+    }
+
+    fn flush(&mut self) {
+        if !self.batch.is_empty() {
+            let full =
+                std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ROWS * self.width));
+            self.send(Rows::Batch(full));
+        }
+    }
+
+    /// Sends what is left and the end of the run.
+    fn done(mut self) {
+        self.flush();
+        self.send(Rows::Done);
+    }
+}
+
+impl SampleSink for RowSender {
+    fn columns(&mut self, columns: &[Column]) {
+        self.width = columns.len();
+        self.batch = Vec::with_capacity(BATCH_ROWS * self.width);
+        self.send(Rows::Columns(columns.to_vec()));
+    }
+
+    fn sample(&mut self, row: &[f64]) {
+        self.batch.extend_from_slice(row);
+        if self.batch.len() >= BATCH_ROWS * self.width {
+            self.flush();
+        }
+    }
+}
+
+/// The writer thread of `results.csv`: formats the rows as they come
+/// ([`CsvRows`], the bytes of [`Results::write_csv`]) into `file`, handing
+/// the data to the disk as it grows ([`EarlySync`]), and syncs it once the
+/// run is [done](Rows::Done). An error if the run ended without it.
+fn write_results(file: std::fs::File, rows: mpsc::Receiver<Rows>) -> std::io::Result<()> {
+    let mut csv = None;
+    let mut width = 0;
+    for msg in rows {
+        match msg {
+            Rows::Columns(columns) => {
+                width = columns.len();
+                csv = Some(CsvRows::new(EarlySync::new(file.try_clone()?)?, &columns)?);
+            }
+            Rows::Batch(batch) => {
+                let w = csv
+                    .as_mut()
+                    .ok_or_else(|| std::io::Error::other("samples before the columns"))?;
+                for row in batch.chunks_exact(width) {
+                    w.row(row)?;
+                }
+            }
+            Rows::Done => {
+                let w = csv
+                    .take()
+                    .ok_or_else(|| std::io::Error::other("no columns"))?;
+                return w.finish()?.finish();
+            }
+        }
+    }
+    Err(std::io::Error::other(
+        "the run ended before its last sample",
+    ))
 }
 
 /// `summary.json`.
@@ -155,62 +259,85 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     // Fail on an unusable output directory before the (long) run.
     let mut staging = Staging::new(&args.out, &[RESULTS, COLUMNS, SUMMARY])?;
 
-    let progress = Progress::new(scenario.duration);
-    let result = model::with_sim_model(
-        &model,
-        Run {
-            scenario: &scenario,
-            progress: &progress,
-        },
-    );
-    progress.finish();
-    let (results, audit) = result.map_err(|e| CliError::caused("simulation failed", e))?;
-    let name = model.name();
-
-    staging.write(RESULTS, |w| {
-        results
-            .write_csv(&mut *w)
-            .map_err(|e| std::io::Error::other(e.to_string()))
-    })?;
-    let columns = to_json(&results.columns)?;
-    staging.write(COLUMNS, |w| w.write_all(columns.as_bytes()))?;
-    let mut files = vec![
-        RESULTS.to_string(),
-        COLUMNS.to_string(),
-        SUMMARY.to_string(),
-    ];
-    if plots {
-        let paths = render_plots(&results, staging.scratch()).map_err(|e| {
-            CliError::new(format!(
-                "cannot render the plots ({e}); nothing was written (--no-plots skips them)"
-            ))
-        })?;
-        for p in &paths {
-            files.push(staging.adopt(p)?.display().to_string());
-        }
-    }
-    let shifts = shift_metrics(&results, &scenario.metrics);
-    let summary = Summary {
-        scenario: &scenario.name,
-        description: &scenario.description,
-        model: &name,
-        model_source: &model.origin,
-        evaluation: model::engine_of(&model),
-        duration_s: scenario.duration,
-        samples: results.len(),
-        columns: results.columns.len(),
-        events: &results.events,
-        stats: Stats {
-            run: results.stats,
-            total_wall_time_s: started.elapsed().as_secs_f64(),
-        },
-        files,
-        energy_audit: audit.clone(),
-        shifts: &shifts,
+    // results.csv is written on a second thread while the run goes on.
+    let (results_file, results_staged) = staging.create(RESULTS)?;
+    let (tx, rx) = mpsc::channel();
+    let mut rows = RowSender {
+        tx,
+        batch: Vec::new(),
+        width: 0,
     };
-    let summary_text = to_json(&summary)?;
-    staging.write(SUMMARY, |w| w.write_all(summary_text.as_bytes()))?;
-    let written = staging.commit()?;
+    let (results, audit, shifts, written) = std::thread::scope(|s| {
+        let writer = s.spawn(move || write_results(results_file, rx));
+        let progress = Progress::new(scenario.duration);
+        let result = model::with_sim_model(
+            &model,
+            Run {
+                scenario: &scenario,
+                progress: &progress,
+                rows: &mut rows,
+            },
+        );
+        progress.finish();
+        // On failure `rows` is dropped with the scope's closure, which ends
+        // the writer without finishing the file.
+        let (results, audit) = result.map_err(|e| CliError::caused("simulation failed", e))?;
+        rows.done();
+        let name = model.name();
+
+        let columns = to_json(&results.columns)?;
+        staging.write(COLUMNS, |w| w.write_all(columns.as_bytes()))?;
+        let mut files = vec![
+            RESULTS.to_string(),
+            COLUMNS.to_string(),
+            SUMMARY.to_string(),
+        ];
+        if plots {
+            let paths = render_plots(&results, staging.scratch()).map_err(|e| {
+                CliError::new(format!(
+                    "cannot render the plots ({e}); nothing was written (--no-plots skips them)"
+                ))
+            })?;
+            for p in &paths {
+                files.push(staging.adopt(p)?.display().to_string());
+            }
+        }
+        let shifts = shift_metrics(&results, &scenario.metrics);
+        let results_path = staging.final_path(RESULTS);
+        match writer.join() {
+            Ok(Ok(())) => staging.finished(results_staged),
+            Ok(Err(e)) => {
+                return Err(CliError::new(format!(
+                    "cannot write `{}`: {e}",
+                    results_path.display()
+                )));
+            }
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+        let summary = Summary {
+            scenario: &scenario.name,
+            description: &scenario.description,
+            model: &name,
+            model_source: &model.origin,
+            evaluation: model::engine_of(&model),
+            duration_s: scenario.duration,
+            samples: results.len(),
+            columns: results.columns.len(),
+            events: &results.events,
+            stats: Stats {
+                run: results.stats,
+                total_wall_time_s: started.elapsed().as_secs_f64(),
+            },
+            files,
+            energy_audit: audit.clone(),
+            shifts: &shifts,
+        };
+        let summary_text = to_json(&summary)?;
+        staging.write(SUMMARY, |w| w.write_all(summary_text.as_bytes()))?;
+        let written = staging.commit()?;
+        Ok::<_, CliError>((results, audit, shifts, written))
+    })?;
+    let name = model.name();
 
     let mut report = format!(
         "scenario `{}` on `{name}` ({}): {} samples of {} columns, {} events, {} steps ({} rejected) in {:.2} s\n",
