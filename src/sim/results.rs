@@ -224,10 +224,25 @@ pub struct CsvRows<W: Write> {
     out: W,
     /// Bytes written so far (header included).
     written: u64,
+    /// The row being assembled: a [`Slot`]'s width of room per column.
     line: Vec<u8>,
     ryu: ryu::Buffer,
-    /// Per column: the bits of its previous number and that number's text.
-    last: Vec<(u64, Vec<u8>)>,
+    /// Per column: its previous number and that number's text.
+    last: Vec<Slot>,
+}
+
+/// Room for a number's text (at most 24 bytes, the size of `ryu::Buffer`)
+/// and the comma after it, rounded up so that a slot is copied into the
+/// row as one fixed-size block.
+const SLOT: usize = 32;
+
+/// A column's previous number (its bits) and that number's text followed
+/// by a comma; `len` 0 until the column has had a number.
+#[derive(Clone, Copy)]
+struct Slot {
+    bits: u64,
+    len: usize,
+    text: [u8; SLOT],
 }
 
 impl<W: Write> CsvRows<W> {
@@ -239,35 +254,46 @@ impl<W: Write> CsvRows<W> {
             .map_err(io::Error::other)?;
         let header = header.into_inner().map_err(|e| e.into_error())?;
         out.write_all(&header)?;
+        let empty = Slot {
+            bits: 0,
+            len: 0,
+            text: [0; SLOT],
+        };
         Ok(CsvRows {
             out,
             written: header.len() as u64,
-            line: Vec::new(),
+            line: vec![0; columns.len() * SLOT + 1],
             ryu: ryu::Buffer::new(),
-            last: vec![(0, Vec::new()); columns.len()],
+            last: vec![empty; columns.len()],
         })
     }
 
     /// Writes one row: a number per column, in column order.
     pub fn row(&mut self, values: &[f64]) -> io::Result<()> {
         debug_assert_eq!(values.len(), self.last.len(), "one number per column");
-        self.line.clear();
-        for (i, (&v, (bits, text))) in values.iter().zip(&mut self.last).enumerate() {
-            if i > 0 {
-                self.line.push(b',');
+        let mut end = 0;
+        for (&v, slot) in values.iter().zip(&mut self.last) {
+            if v.to_bits() != slot.bits || slot.len == 0 {
+                let text = self.ryu.format(v).as_bytes();
+                slot.bits = v.to_bits();
+                slot.len = text.len() + 1;
+                slot.text[..text.len()].copy_from_slice(text);
+                slot.text[text.len()] = b',';
             }
-            // An empty text is a column not formatted yet (ryu never
-            // writes an empty number).
-            if v.to_bits() != *bits || text.is_empty() {
-                *bits = v.to_bits();
-                text.clear();
-                text.extend_from_slice(self.ryu.format(v).as_bytes());
-            }
-            self.line.extend_from_slice(text);
+            self.line[end..end + SLOT].copy_from_slice(&slot.text);
+            end += slot.len;
         }
-        self.line.push(b'\n');
-        self.out.write_all(&self.line)?;
-        self.written += self.line.len() as u64;
+        // The last comma ends the line instead (every run has the column
+        // `t`; a row of no columns would be an empty line).
+        let end = if end == 0 {
+            self.line[0] = b'\n';
+            1
+        } else {
+            self.line[end - 1] = b'\n';
+            end
+        };
+        self.out.write_all(&self.line[..end])?;
+        self.written += end as u64;
         Ok(())
     }
 
