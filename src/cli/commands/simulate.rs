@@ -105,6 +105,9 @@ const BATCH_ROWS: usize = 64;
 /// returns when joined) is dropped.
 struct RowSender {
     tx: mpsc::Sender<Rows>,
+    /// Emptied batches, back from the writer: reused instead of allocating
+    /// (and page-faulting in) a new one per batch.
+    spare: mpsc::Receiver<Vec<f64>>,
     batch: Vec<f64>,
     width: usize,
 }
@@ -116,8 +119,11 @@ impl RowSender {
 
     fn flush(&mut self) {
         if !self.batch.is_empty() {
-            let full =
-                std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_ROWS * self.width));
+            let next = self
+                .spare
+                .try_recv()
+                .unwrap_or_else(|_| Vec::with_capacity(BATCH_ROWS * self.width));
+            let full = std::mem::replace(&mut self.batch, next);
             self.send(Rows::Batch(full));
         }
     }
@@ -148,7 +154,12 @@ impl SampleSink for RowSender {
 /// ([`CsvRows`], the bytes of [`Results::write_csv`]) into `file`, handing
 /// the data to the disk as it grows ([`EarlySync`]), and syncs it once the
 /// run is [done](Rows::Done). An error if the run ended without it.
-fn write_results(file: std::fs::File, rows: mpsc::Receiver<Rows>) -> std::io::Result<()> {
+/// Emptied batches go back through `spare`.
+fn write_results(
+    file: std::fs::File,
+    rows: mpsc::Receiver<Rows>,
+    spare: mpsc::Sender<Vec<f64>>,
+) -> std::io::Result<()> {
     let mut csv = None;
     let mut width = 0;
     for msg in rows {
@@ -157,13 +168,16 @@ fn write_results(file: std::fs::File, rows: mpsc::Receiver<Rows>) -> std::io::Re
                 width = columns.len();
                 csv = Some(CsvRows::new(EarlySync::new(file.try_clone()?)?, &columns)?);
             }
-            Rows::Batch(batch) => {
+            Rows::Batch(mut batch) => {
                 let w = csv
                     .as_mut()
                     .ok_or_else(|| std::io::Error::other("samples before the columns"))?;
                 for row in batch.chunks_exact(width) {
                     w.row(row)?;
                 }
+                batch.clear();
+                // The run may have finished sending: then nobody wants it.
+                let _ = spare.send(batch);
             }
             Rows::Done => {
                 let w = csv
@@ -262,13 +276,15 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     // results.csv is written on a second thread while the run goes on.
     let (results_file, results_staged) = staging.create(RESULTS)?;
     let (tx, rx) = mpsc::channel();
+    let (spare_tx, spare) = mpsc::channel();
     let mut rows = RowSender {
         tx,
+        spare,
         batch: Vec::new(),
         width: 0,
     };
     let (results, audit, shifts, written) = std::thread::scope(|s| {
-        let writer = s.spawn(move || write_results(results_file, rx));
+        let writer = s.spawn(move || write_results(results_file, rx, spare_tx));
         let progress = Progress::new(scenario.duration);
         let result = model::with_sim_model(
             &model,
