@@ -319,17 +319,6 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             }
         }
         let shifts = shift_metrics(&results, &scenario.metrics);
-        let results_path = staging.final_path(RESULTS);
-        match writer.join() {
-            Ok(Ok(())) => staging.finished(results_staged),
-            Ok(Err(e)) => {
-                return Err(CliError::new(format!(
-                    "cannot write `{}`: {e}",
-                    results_path.display()
-                )));
-            }
-            Err(panic) => std::panic::resume_unwind(panic),
-        }
         let summary = Summary {
             scenario: &scenario.name,
             description: &scenario.description,
@@ -350,6 +339,20 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         };
         let summary_text = to_json(&summary)?;
         staging.write(SUMMARY, |w| w.write_all(summary_text.as_bytes()))?;
+        // The summary (and its sync) was written while the writer finished
+        // results.csv; `total_wall_time_s` is therefore the time up to
+        // here, without the wait for its last sync.
+        let results_path = staging.final_path(RESULTS);
+        match writer.join() {
+            Ok(Ok(())) => staging.finished(results_staged),
+            Ok(Err(e)) => {
+                return Err(CliError::new(format!(
+                    "cannot write `{}`: {e}",
+                    results_path.display()
+                )));
+            }
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
         let written = staging.commit()?;
         Ok::<_, CliError>((results, audit, shifts, written))
     })?;
