@@ -405,6 +405,38 @@ fn nothing_half_written_on_failure() {
     assert!(!dir.path().join("fresh").exists());
 }
 
+/// A run that fails half-way, after results.csv has been receiving its
+/// samples on the writer thread (an input whose interpolation overflows to
+/// NaN at t = 0.5 s, 50 samples in): the command fails naming the input and
+/// leaves the output directory as it was.
+#[test]
+fn nothing_half_written_when_the_run_fails_mid_way() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    fs::create_dir(&out).unwrap();
+    fs::write(out.join("keep.txt"), "mine").unwrap();
+    let s = scenario_file(
+        dir.path(),
+        "name = \"mid-way\"\nduration = 1.0\nsample_interval = 0.01\nthrottle = [[0.0, 1.0]]\n\
+         [initial]\nengaged = [\"FC2\", \"FC4\"]\nengine_rpm = 1000.0\nvehicle_kmh = 0.0\n\
+         [inputs]\np_cmd_FC3 = [[0.0, 0.0], [0.5, 0.0], [0.5000000000000002, 1.7e308]]\n",
+    );
+    fails(
+        &[
+            "simulate",
+            "--scenario",
+            path_str(&s),
+            "--out",
+            path_str(&out),
+        ],
+        &[
+            "simulation failed",
+            "input `p_cmd_FC3` is not finite at t = 0.5000 s",
+        ],
+    );
+    assert_eq!(entries(&out), ["keep.txt"]);
+}
+
 /// A run writes every file, complete, and no temporary is left.
 #[test]
 fn simulate_writes_results_columns_summary_and_plots() {

@@ -3,7 +3,7 @@
 //! one, and a failed integration keeps the runtime's typed error as the
 //! source of `SimError::Integration`.
 
-use orrery::sim::{Scenario, SimError, simulate};
+use orrery::sim::{Column, CsvRows, SampleSink, Scenario, SimError, simulate, simulate_streaming};
 
 orrery::transmission! {
     /// 1st: ring braked, sun in, carrier out (i = 1 + k = 3); 2nd: locked up.
@@ -18,6 +18,63 @@ orrery::transmission! {
     engine on sun { torque: [0 => 150, 4000 => 150, 6000 => 0] }
     load drag on carrier { viscous: 0.5 }
     gears { 1: B, 2: L }
+}
+
+/// Keeps what a streaming run hands its sink.
+#[derive(Default)]
+struct Collect {
+    columns: Vec<String>,
+    rows: Vec<Vec<f64>>,
+    /// Samples handed over before the columns (must stay 0).
+    early: usize,
+}
+
+impl SampleSink for Collect {
+    fn columns(&mut self, columns: &[Column]) {
+        self.columns = columns.iter().map(|c| c.name.clone()).collect();
+    }
+    fn sample(&mut self, row: &[f64]) {
+        if self.columns.is_empty() {
+            self.early += 1;
+        }
+        self.rows.push(row.to_vec());
+    }
+}
+
+/// `simulate_streaming` hands its sink the columns first and then every
+/// sample, bit for bit the rows of the results, in order; written through
+/// `CsvRows` as they come, they are the bytes of `Results::write_csv`; and
+/// the results are those of `simulate`.
+#[test]
+fn a_streaming_run_hands_over_every_sample_as_recorded() {
+    let model = two_speed::TwoSpeed::new([0.0; two_speed::M]);
+    let s = scenario(include_str!("../examples/inline_shift.toml"));
+    let mut sink = Collect::default();
+    let r =
+        simulate_streaming(&model, &s, &mut |_| {}, &mut sink).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(sink.early, 0);
+    let names: Vec<String> = r.columns.iter().map(|c| c.name.clone()).collect();
+    assert_eq!(sink.columns, names);
+    assert!(r.len() > 100, "{} samples", r.len());
+    assert_eq!(sink.rows.len(), r.len());
+    for (k, row) in sink.rows.iter().enumerate() {
+        let bits: Vec<u64> = row.iter().map(|v| v.to_bits()).collect();
+        let want: Vec<u64> = r.data.iter().map(|c| c[k].to_bits()).collect();
+        assert_eq!(bits, want, "sample {k}");
+    }
+    let mut streamed = CsvRows::new(Vec::new(), &r.columns).unwrap();
+    for row in &sink.rows {
+        streamed.row(row).unwrap();
+    }
+    let streamed = streamed.finish().unwrap();
+    let mut whole = Vec::new();
+    r.write_csv(&mut whole).unwrap();
+    assert_eq!(streamed, whole);
+    let plain = simulate(&model, &s, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let mut again = Vec::new();
+    plain.write_csv(&mut again).unwrap();
+    assert_eq!(again, whole, "the same results with and without a sink");
+    assert_eq!(plain.events, r.events);
 }
 
 fn scenario(text: &str) -> Scenario {

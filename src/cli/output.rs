@@ -621,6 +621,58 @@ impl Drop for Staging {
 mod tests {
     use super::*;
 
+    /// A file of `Staging::create` is written elsewhere; the commit refuses
+    /// (and nothing is left: the output directory was this run's) until it
+    /// is finished, and then moves it into place with the others, in the
+    /// order they were staged.
+    #[test]
+    fn a_created_file_must_be_finished_before_the_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("o");
+        let mut staging = Staging::new(&out, &["a.csv", "b.json"]).unwrap();
+        let (mut file, _unfinished) = staging.create("a.csv").unwrap();
+        file.write_all(b"half").unwrap();
+        let e = staging.commit().expect_err("refused").to_string();
+        assert!(e.contains("not finished"), "{e}");
+        assert!(!out.exists(), "the run's output directory is removed again");
+
+        let mut staging = Staging::new(&out, &["a.csv", "b.json"]).unwrap();
+        let (mut file, unfinished) = staging.create("a.csv").unwrap();
+        staging.write("b.json", |w| w.write_all(b"{}")).unwrap();
+        file.write_all(b"t,x\n").unwrap();
+        file.sync_all().unwrap();
+        staging.finished(unfinished);
+        let written = staging.commit().unwrap();
+        assert_eq!(written, [out.join("a.csv"), out.join("b.json")]);
+        assert_eq!(fs::read(out.join("a.csv")).unwrap(), b"t,x\n");
+        assert_eq!(fs::read(out.join("b.json")).unwrap(), b"{}");
+        let mut names: Vec<String> = fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["a.csv", "b.json"], "no temporaries left");
+    }
+
+    /// Written in pieces across several early syncs, the file holds every
+    /// byte in order once finished.
+    #[test]
+    fn early_sync_keeps_every_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big");
+        let mut w = EarlySync::new(fs::File::create(&path).unwrap()).unwrap();
+        let total = 2 * EARLY_SYNC_BYTES as usize + 12_345;
+        let piece: Vec<u8> = (0..1000u32).map(|i| (i % 251) as u8).collect();
+        let mut want = Vec::with_capacity(total);
+        while want.len() < total {
+            let n = piece.len().min(total - want.len());
+            w.write_all(&piece[..n]).unwrap();
+            want.extend_from_slice(&piece[..n]);
+        }
+        w.finish().unwrap();
+        assert_eq!(fs::read(&path).unwrap(), want);
+    }
+
     #[test]
     fn only_this_modules_names_have_an_owner() {
         assert_eq!(owner_of(".orrery-staging-123"), Some(123));
