@@ -12,6 +12,10 @@ pub mod run;
 pub mod scenario;
 
 pub use powerflow::steady_state_power_flow;
-pub use results::{Column, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats};
-pub use run::{EnergyAudit, SimError, energy_audit, model_topology, simulate};
+pub use results::{
+    Column, CsvRows, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats,
+};
+pub use run::{
+    EnergyAudit, SampleSink, SimError, energy_audit, model_topology, simulate, simulate_streaming,
+};
 pub use scenario::Scenario;
