@@ -1,6 +1,6 @@
 //! What the generated nine-speed functions are made of, counted in the
 //! generated source: divisions, temporaries (`let tN`), parameter
-//! reciprocals (`let r_…`), negated temporaries, and the interpreter's tape
+//! reciprocals (`let r_…`), negated or subtracted temporaries, and the interpreter's tape
 //! lengths (BENCHMARKS.md, "Operations per evaluation"):
 //! `cargo run -p orrery-bench --example emit_counts`.
 
@@ -39,19 +39,24 @@ fn main() {
         std::fs::write(&path, &src).unwrap_or_else(|e| panic!("{path}: {e}"));
     }
     println!(
-        "| function | divisions | temporaries `let tN` | reciprocals `let r_` | `-tN` operands |"
+        "| function | divisions | temporaries `let tN` | reciprocals `let r_` | operands `-tN`, `- tN` |"
     );
     println!("|---|---|---|---|---|");
     for f in ["rhs", "jacobian", "dfdt", "outputs"] {
         let b = body(&src, f);
-        let negated = b
-            .match_indices("-t")
-            .filter(|(i, _)| {
-                b.as_bytes()
-                    .get(i + 2)
-                    .is_some_and(|c| c.is_ascii_digit() || *c == b'_')
+        // `-t3` (a negated temporary) and `… - t3` (one subtracted).
+        let negated = ["-t", "- t"]
+            .iter()
+            .map(|pat| {
+                b.match_indices(pat)
+                    .filter(|(i, _)| {
+                        b.as_bytes()
+                            .get(i + pat.len())
+                            .is_some_and(|c| c.is_ascii_digit() || *c == b'_')
+                    })
+                    .count()
             })
-            .count();
+            .sum::<usize>();
         println!(
             "| {f} | {} | {} | {} | {} |",
             b.matches(" / ").count(),

@@ -32,6 +32,7 @@ fn main() {
         .expect("the launch integrates to 0.5 s");
     let t = 0.5;
     let mut sum = 0.0;
+    let start = std::time::Instant::now();
     match what.as_str() {
         "rhs" => {
             let mut dx = [0.0; N];
@@ -53,5 +54,6 @@ fn main() {
             std::process::exit(2);
         }
     }
-    println!("{what}: {CALLS} calls, checksum {sum:e}");
+    let per_call = start.elapsed().as_secs_f64() * 1e9 / CALLS as f64;
+    println!("{what}: {CALLS} calls, {per_call:.1} ns a call, checksum {sum:e}");
 }

@@ -10,8 +10,22 @@
 //! * products `c * f₁ * f₂ / (d₁ * d₂)`, with `-f₁ * f₂` for c = −1;
 //! * `powi(x, 2)` as `x * x`, `powi(x, 3)` as `x * x * x` (both exact
 //!   re-statements of the runtime's `powi`), `powi(x, −1)` as `1.0 / x`,
-//!   other exponents through `math::powi`.
+//!   other exponents through `math::powi`;
+//! * a denominator of parameters as a multiplication by its reciprocal,
+//!   `a * r_J_a4` with `let r_J_a4 = 1.0 / p.J_a4;` at the top of the block
+//!   if the block uses it more than once (else `a * (1.0 / p.J_a4)`): one
+//!   division per call instead of one per use. Recomputed at every call,
+//!   never cached across calls, because `Params` fields are public and
+//!   assigned directly: a cached reciprocal could go stale (see
+//!   [`plan`](super::plan));
+//! * a node whose negation is evaluated too as a temporary, the negation as
+//!   `-t3` (or `acc - t3` in a sum) instead of the product again.
+//!
+//! Those two decisions ([`plan`](super::plan)) depend on the node only, not
+//! on the block, so every block — and [`emit_expr`] without CSE — gives a
+//! node the same bits.
 
+use super::plan::{self, Den};
 use super::{Expr, ExprGraph, Node, Symbol, TableId};
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -37,9 +51,11 @@ pub struct Assignment {
     pub value: Expr,
 }
 
-/// Statements `let tN = …;` for every non-trivial node used more than once
-/// (numbered in emission order from `t0`, each before its first use),
-/// followed by `target = value;` for each assignment, in order.
+/// Statements `let r_… = 1.0 / …;` for every reciprocal of parameters the
+/// block uses more than once, then `let tN = …;` for every non-trivial node
+/// used more than once (numbered in emission order from `t0`, each before
+/// its first use), followed by `target = value;` for each assignment, in
+/// order.
 ///
 /// Trivial nodes, written out at each use, are constants, symbols and
 /// constant multiples of a symbol (`-x[0]`, `2.0 * x[0]`). The base of a
@@ -66,7 +82,14 @@ pub fn emit_locals(
         .map(|(_, e)| *e)
         .chain(assignments.iter().map(|a| a.value))
         .collect();
-    let taken: HashSet<String> = locals.iter().map(|(i, _)| i.to_string()).collect();
+    // Names in scope that a temporary must not shadow: the locals, and the
+    // symbols that are plain identifiers (a state `omega_in`).
+    let mut taken: HashSet<String> = locals.iter().map(|(i, _)| i.to_string()).collect();
+    for n in g.reachable(&roots) {
+        if let Node::Symbol(s) = g.node(n) {
+            taken.insert(naming.symbol(*s).to_string());
+        }
+    }
     let clashes = |p: &str| {
         taken.iter().any(|n| {
             n.strip_prefix(p)
@@ -78,7 +101,21 @@ pub fn emit_locals(
         prefix.push('_');
     }
     let mut em = Emitter::new(g, naming, prefix);
+    em.taken = taken;
+    em.negations = plan::negations(g, &[], &roots);
     em.count_uses(&roots);
+    // Reciprocals used more than once, at the top (they read parameters
+    // only), in a fixed order.
+    let mut shared: Vec<Den> = em
+        .recip_uses
+        .iter()
+        .filter(|&(_, &n)| n >= 2)
+        .map(|(d, _)| d.clone())
+        .collect();
+    shared.sort_unstable();
+    for den in &shared {
+        em.bind_reciprocal(den);
+    }
     for (ident, e) in locals {
         let (value, _) = if em.names.contains_key(e) || em.cheap(*e) {
             em.emit(*e)
@@ -157,6 +194,16 @@ struct Emitter<'a> {
     uses: HashMap<Expr, u32>,
     /// Nodes already bound to a name (temporaries and locals).
     names: HashMap<Expr, TokenStream>,
+    /// Negations written as `-P`: N → P ([`plan::negations`]; empty: no CSE).
+    negations: HashMap<Expr, Expr>,
+    /// References per reciprocal of parameters in the emitted code.
+    recip_uses: HashMap<Den, u32>,
+    /// Reciprocals bound to a `let`.
+    recip_names: HashMap<Den, TokenStream>,
+    /// Identifiers a new `let` must not take.
+    taken: HashSet<String>,
+    /// Reciprocals named by number so far.
+    unnamed_recips: usize,
     stmts: TokenStream,
     next: usize,
     prefix: String,
@@ -170,6 +217,11 @@ impl<'a> Emitter<'a> {
             math: naming.math(),
             uses: HashMap::new(),
             names: HashMap::new(),
+            negations: HashMap::new(),
+            recip_uses: HashMap::new(),
+            recip_names: HashMap::new(),
+            taken: HashSet::new(),
+            unnamed_recips: 0,
             stmts: TokenStream::new(),
             next: 0,
             prefix,
@@ -178,45 +230,67 @@ impl<'a> Emitter<'a> {
 
     /// Nodes never worth a temporary: constants, symbols, `c·symbol`.
     fn cheap(&self, e: Expr) -> bool {
-        match self.g.node(e) {
-            Node::Const(_) | Node::Symbol(_) => true,
-            Node::Mul(fs) => {
-                fs.len() == 2
-                    && self.g.as_const(fs[0]).is_some()
-                    && self.g.as_symbol(fs[1]).is_some()
-            }
-            _ => false,
-        }
+        plan::cheap(self.g, e)
     }
 
     /// Count how often each node is written in the emitted code if every node
     /// is expanded once. A power written as repeated multiplication counts
-    /// its base that many times, so a compound base becomes a temporary.
+    /// its base that many times, so a compound base becomes a temporary. A
+    /// reference to a reciprocal of parameters (a product's denominator, or
+    /// a node `1/J`) counts for the reciprocal; a negation refers to its
+    /// positive counterpart only.
     fn count_uses(&mut self, roots: &[Expr]) {
         let g = self.g;
         let mut done: HashSet<Expr> = HashSet::new();
         let mut stack: Vec<Expr> = Vec::new();
-        for &r in roots {
-            *self.uses.entry(r).or_default() += 1;
-            stack.push(r);
-        }
+        let weight = |k: u32| if k == 2 || k == 3 { k } else { 1 };
         let mut refs: Vec<(Expr, u32)> = Vec::new();
-        while let Some(e) = stack.pop() {
+        let mut dens: Vec<Den> = Vec::new();
+        for &r in roots {
+            match plan::as_reciprocal(g, r) {
+                Some(den) => dens.push(den),
+                None => {
+                    *self.uses.entry(r).or_default() += 1;
+                    stack.push(r);
+                }
+            }
+        }
+        loop {
+            // A reciprocal seen for the first time refers to its bases.
+            for den in dens.drain(..) {
+                let n = self.recip_uses.entry(den.clone()).or_default();
+                *n += 1;
+                if *n == 1 {
+                    for &(b, k) in &den {
+                        *self.uses.entry(b).or_default() += weight(k);
+                        stack.push(b);
+                    }
+                }
+            }
+            let Some(e) = stack.pop() else { break };
             if !done.insert(e) {
                 continue;
             }
             refs.clear();
-            let weight = |k: u32| if k == 2 || k == 3 { k } else { 1 };
             match g.node(e) {
+                _ if self.negations.contains_key(&e) => refs.push((self.negations[&e], 1)),
                 Node::Mul(fs) => {
                     let p = g.mul_parts(fs);
                     refs.extend(p.num.iter().map(|&f| (f, 1)));
-                    refs.extend(p.den.iter().map(|&(b, k)| (b, weight(k))));
+                    if plan::reciprocal_den(g, &p) {
+                        dens.push(p.den);
+                    } else {
+                        refs.extend(p.den.iter().map(|&(b, k)| (b, weight(k))));
+                    }
                 }
                 Node::Powi(b, n) if *n > 0 => refs.push((*b, weight(n.unsigned_abs()))),
                 node => refs.extend(node.children().iter().map(|&c| (c, 1))),
             }
             for &(c, w) in &refs {
+                if let Some(den) = plan::as_reciprocal(g, c) {
+                    dens.push(den);
+                    continue;
+                }
                 *self.uses.entry(c).or_default() += w;
                 if !done.contains(&c) {
                     stack.push(c);
@@ -225,13 +299,77 @@ impl<'a> Emitter<'a> {
         }
     }
 
+    /// Whether `e` gets a temporary: used more than once, not cheap, not a
+    /// negation (written `-t`) nor a reciprocal (named on its own).
+    fn is_temp(&self, e: Expr) -> bool {
+        self.uses.get(&e).is_some_and(|&n| n >= 2)
+            && !self.cheap(e)
+            && !self.negations.contains_key(&e)
+            && plan::as_reciprocal(self.g, e).is_none()
+    }
+
+    /// `1 / den` as an operand: its name if bound, else written out.
+    fn reciprocal(&mut self, den: &Den) -> (TokenStream, Prec) {
+        if let Some(name) = self.recip_names.get(den) {
+            return (name.clone(), Prec::Atom);
+        }
+        let d = wrap(self.denominator(den), Prec::Unary);
+        (quote! { 1.0 / #d }, Prec::Product)
+    }
+
+    /// `let r_… = 1.0 / den;`, named after its bases: parameters by their
+    /// field (`r_J_a4`, `r_J_a1_J_b2`, `r_L_vehicle_pow2`), a compound base
+    /// by its temporary (`r_J_in_t0`); numbered (`r_0`) if a base has no
+    /// name.
+    fn bind_reciprocal(&mut self, den: &Den) {
+        // Emitting the value first binds the temporaries of its bases.
+        let value = self.reciprocal(den).0;
+        let parts: Option<Vec<String>> = den
+            .iter()
+            .map(|&(b, k)| {
+                let text = match self.g.as_symbol(b) {
+                    Some(s) => self.naming.symbol(s).to_string(),
+                    None => self.names.get(&b)?.to_string(),
+                };
+                let last = text.rsplit('.').next().unwrap_or(&text);
+                let mut part: String = last
+                    .chars()
+                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                    .collect();
+                part = part
+                    .split('_')
+                    .filter(|w| !w.is_empty())
+                    .collect::<Vec<_>>()
+                    .join("_");
+                if k > 1 {
+                    part.push_str(&format!("_pow{k}"));
+                }
+                (!part.is_empty()).then_some(part)
+            })
+            .collect();
+        let mut name = match parts {
+            Some(p) => format!("r_{}", p.join("_")),
+            None => {
+                self.unnamed_recips += 1;
+                format!("r_{}", self.unnamed_recips - 1)
+            }
+        };
+        while self.taken.contains(&name) {
+            name.push('_');
+        }
+        self.taken.insert(name.clone());
+        let id = format_ident!("{name}");
+        self.stmts.extend(quote! { let #id = #value; });
+        self.recip_names.insert(den.clone(), quote! { #id });
+    }
+
     /// `e` as an operand: its name if bound, a new temporary if it is used
     /// more than once, else written out.
     fn emit(&mut self, e: Expr) -> (TokenStream, Prec) {
         if let Some(name) = self.names.get(&e) {
             return (name.clone(), Prec::Atom);
         }
-        if self.uses.get(&e).is_some_and(|&n| n >= 2) && !self.cheap(e) {
+        if self.is_temp(e) {
             let value = self.expand(e).0;
             let id = format_ident!("{}{}", self.prefix, self.next);
             self.next += 1;
@@ -247,6 +385,13 @@ impl<'a> Emitter<'a> {
     fn expand(&mut self, e: Expr) -> (TokenStream, Prec) {
         let g = self.g;
         let math = self.math.clone();
+        if let Some(&p) = self.negations.get(&e) {
+            let p = wrap(self.emit(p), Prec::Unary);
+            return (quote! { -#p }, Prec::Unary);
+        }
+        if let Some(den) = plan::as_reciprocal(g, e) {
+            return self.reciprocal(&den);
+        }
         match g.node(e) {
             Node::Const(v) => literal(*v),
             Node::Symbol(s) => (self.naming.symbol(*s), Prec::Atom),
@@ -290,6 +435,10 @@ impl<'a> Emitter<'a> {
                     let c = literal(-c).0;
                     quote! { #acc - #c }
                 }
+                _ if !self.names.contains_key(&t) && self.negations.contains_key(&t) => {
+                    let p = wrap(self.emit(self.negations[&t]), Prec::Product);
+                    quote! { #acc - #p }
+                }
                 Node::Mul(fs) if negative && !self.names.contains_key(&t) && !self.is_temp(t) => {
                     let m = wrap(self.product(fs, true), Prec::Product);
                     quote! { #acc - #m }
@@ -303,10 +452,6 @@ impl<'a> Emitter<'a> {
         (acc, Prec::Sum)
     }
 
-    fn is_temp(&self, e: Expr) -> bool {
-        self.uses.get(&e).is_some_and(|&n| n >= 2) && !self.cheap(e)
-    }
-
     /// A product; with `abs_coef` the coefficient's sign is dropped (the
     /// caller writes a minus).
     fn product(&mut self, fs: &[Expr], abs_coef: bool) -> (TokenStream, Prec) {
@@ -315,6 +460,10 @@ impl<'a> Emitter<'a> {
             .coef
             .map(|c| if abs_coef { c.abs() } else { c })
             .filter(|&c| c != 1.0);
+        let by_reciprocal = plan::reciprocal_den(self.g, &p);
+        if by_reciprocal && coef.is_none() && p.num.is_empty() {
+            return self.reciprocal(&p.den);
+        }
         let neg = coef == Some(-1.0);
         let mut acc: Option<(TokenStream, Prec)> = match coef {
             Some(c) if !neg => Some(literal(c)),
@@ -339,8 +488,19 @@ impl<'a> Emitter<'a> {
         if p.den.is_empty() {
             return acc;
         }
+        let num = wrap(acc, Prec::Product);
+        if by_reciprocal {
+            let r = wrap(self.reciprocal(&p.den), Prec::Unary);
+            return (quote! { #num * #r }, Prec::Product);
+        }
+        let den = wrap(self.denominator(&p.den), Prec::Unary);
+        (quote! { #num / #den }, Prec::Product)
+    }
+
+    /// `d₁^k₁ * d₂^k₂ …` (k = 1 written as the base alone).
+    fn denominator(&mut self, bases: &[(Expr, u32)]) -> (TokenStream, Prec) {
         let mut den: Option<(TokenStream, Prec)> = None;
-        for &(b, k) in &p.den {
+        for &(b, k) in bases {
             let x = self.power(b, i64::from(k));
             den = Some(match den {
                 None => x,
@@ -351,9 +511,7 @@ impl<'a> Emitter<'a> {
                 }
             });
         }
-        let num = wrap(acc, Prec::Product);
-        let den = wrap(den.expect("non-empty denominator"), Prec::Unary);
-        (quote! { #num / #den }, Prec::Product)
+        den.expect("non-empty denominator")
     }
 
     /// `bⁿ` (n ≠ 0), written as the runtime's `powi` computes it.

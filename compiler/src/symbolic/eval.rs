@@ -9,7 +9,14 @@
 //! The tape reads symbols and constants and writes only temporaries, so a
 //! register file prepared once (constants, parameters) is reused across
 //! evaluations with only the states and inputs copied in.
+//!
+//! The decisions shared with the code generator ([`plan`](super::plan)):
+//! a denominator of parameters is a register computed once per run (at its
+//! first use) and multiplied by, and a node whose negation is also
+//! evaluated is computed once, the negation as a sign flip (or, read once
+//! as a later term of a sum, as a subtraction).
 
+use super::plan::{self, Den};
 use super::{Expr, ExprGraph, Func, Node, Symbol, Table};
 use orrery_runtime::math;
 use std::collections::{HashMap, HashSet};
@@ -106,11 +113,15 @@ impl Layout {
 enum Op {
     Copy(u32, u32),
     Add(u32, u32, u32),
+    /// d = a − b (a negation read once by a sum: the generated `acc - t`).
+    Sub(u32, u32, u32),
     Mul(u32, u32, u32),
     Div(u32, u32, u32),
     /// d = a + b·c, rounded twice like the generated `a + b * c`.
     MulAdd(u32, u32, u32, u32),
     Sq(u32, u32),
+    /// d = −a (a node evaluated as the negation of another).
+    Neg(u32, u32),
     Powi(u32, u32, i32),
     Min(u32, u32, u32),
     Max(u32, u32, u32),
@@ -181,6 +192,7 @@ impl Tape {
             match *op {
                 Op::Copy(d, a) => r[d as usize] = r[a as usize],
                 Op::Add(d, a, b) => r[d as usize] = r[a as usize] + r[b as usize],
+                Op::Sub(d, a, b) => r[d as usize] = r[a as usize] - r[b as usize],
                 Op::Mul(d, a, b) => r[d as usize] = r[a as usize] * r[b as usize],
                 Op::Div(d, a, b) => r[d as usize] = r[a as usize] / r[b as usize],
                 Op::MulAdd(d, a, b, c) => {
@@ -190,6 +202,7 @@ impl Tape {
                     let x = r[a as usize];
                     r[d as usize] = x * x;
                 }
+                Op::Neg(d, a) => r[d as usize] = -r[a as usize],
                 Op::Powi(d, a, n) => r[d as usize] = math::powi(r[a as usize], n),
                 Op::Min(d, a, b) => r[d as usize] = math::min(r[a as usize], r[b as usize]),
                 Op::Max(d, a, b) => r[d as usize] = math::max(r[a as usize], r[b as usize]),
@@ -287,6 +300,8 @@ impl ExprGraph {
             table_slot: HashMap::new(),
             uses: HashMap::new(),
             fused: HashSet::new(),
+            negations: plan::negations(self, locals, roots),
+            recips: HashMap::new(),
         };
         let order = b.order(roots);
         for &e in &order {
@@ -341,8 +356,13 @@ struct Builder<'g> {
     uses: HashMap<Expr, u32>,
     /// Two-factor products read once, as a later term of a sum: evaluated
     /// inside the sum as `acc + a·b` (the generated `acc + a * b`, the same
-    /// two roundings) instead of into a register of their own.
+    /// two roundings) instead of into a register of their own; and
+    /// negations read once, as a later term of a sum: `acc − P`.
     fused: HashSet<Expr>,
+    /// Negations evaluated as `−P`: N → P ([`plan::negations`]).
+    negations: HashMap<Expr, Expr>,
+    /// The register of each reciprocal of parameters computed so far.
+    recips: HashMap<Den, u32>,
 }
 
 impl Builder<'_> {
@@ -362,17 +382,12 @@ impl Builder<'_> {
         r
     }
 
-    /// The operands a node's instructions read.
+    /// The operands a node's instructions read: a negation reads its
+    /// positive counterpart only.
     fn operands(&self, e: Expr, out: &mut Vec<Expr>) {
-        match self.g.node(e) {
-            // A product's denominator is evaluated from the bases of its
-            // negative powers, so those power nodes are not operands.
-            Node::Mul(fs) => out.extend(fs.iter().map(|&f| match self.g.node(f) {
-                Node::Powi(b, k) if *k < 0 => *b,
-                _ => f,
-            })),
-            Node::Symbol(Symbol::Local(i)) if *i < self.locals.len() => out.push(self.locals[*i]),
-            n => out.extend_from_slice(n.children()),
+        match self.negations.get(&e) {
+            Some(&p) => out.push(p),
+            None => plan::operands(self.g, self.locals, e, out),
         }
     }
 
@@ -415,6 +430,12 @@ impl Builder<'_> {
         for &e in order {
             if let Node::Add(ts) = g.node(e) {
                 for &t in &ts[1..] {
+                    if self.negations.contains_key(&t) {
+                        if self.uses.get(&t) == Some(&1) {
+                            self.fused.insert(t);
+                        }
+                        continue;
+                    }
                     let plain_pair = match g.node(t) {
                         Node::Mul(fs) => {
                             fs.len() == 2
@@ -456,8 +477,17 @@ impl Builder<'_> {
             _ if self.fused.contains(&e) => return,
             _ => {}
         }
+        if let Some(den) = plan::as_reciprocal(g, e) {
+            let r = self.recip(&den);
+            self.reg.insert(e, r);
+            return;
+        }
         let d = self.fresh();
         self.reg.insert(e, d);
+        if let Some(&p) = self.negations.get(&e) {
+            self.ops.push(Op::Neg(d, self.r(p)));
+            return;
+        }
         match g.node(e) {
             Node::Const(_) | Node::Symbol(_) => unreachable!("handled above"),
             Node::Add(ts) => self.sum(d, ts),
@@ -484,7 +514,9 @@ impl Builder<'_> {
         let mut acc = self.r(ts[0]);
         for (i, &t) in ts.iter().enumerate().skip(1) {
             let dst = if i + 1 == ts.len() { d } else { self.fresh() };
-            let op = if self.fused.contains(&t) {
+            let op = if let Some(&p) = self.negations.get(&t).filter(|_| self.fused.contains(&t)) {
+                Op::Sub(dst, acc, self.r(p))
+            } else if self.fused.contains(&t) {
                 let Node::Mul(fs) = self.g.node(t) else {
                     unreachable!("only products are fused")
                 };
@@ -497,12 +529,30 @@ impl Builder<'_> {
         }
     }
 
-    /// `((c·f₁)·f₂)… / (d₁^k₁·d₂^k₂…)`, the last instruction writing `d`.
+    /// `((c·f₁)·f₂)… / (d₁^k₁·d₂^k₂…)`, the last instruction writing `d`;
+    /// a denominator of parameters as `((c·f₁)·f₂)… · r`.
     fn product(&mut self, d: u32, fs: &[Expr]) {
         let p = self.g.mul_parts(fs);
         let mut acc: Option<u32> = p.coef.map(|c| self.constant(c));
         let last_num = p.num.len();
         let has_den = !p.den.is_empty();
+        if plan::reciprocal_den(self.g, &p) {
+            for &f in &p.num {
+                let x = self.r(f);
+                acc = Some(match acc {
+                    None => x,
+                    Some(a) => {
+                        let t = self.fresh();
+                        self.ops.push(Op::Mul(t, a, x));
+                        t
+                    }
+                });
+            }
+            let r = self.recip(&p.den);
+            let a = acc.unwrap_or_else(|| self.constant(1.0));
+            self.ops.push(Op::Mul(d, a, r));
+            return;
+        }
         for (i, &f) in p.num.iter().enumerate() {
             let x = self.r(f);
             let last = i + 1 == last_num && !has_den;
@@ -527,8 +577,31 @@ impl Builder<'_> {
             }
             return;
         }
+        let num = match acc {
+            Some(a) => a,
+            None => self.constant(1.0),
+        };
+        let den = self.denominator(&p.den);
+        self.ops.push(Op::Div(d, num, den));
+    }
+
+    /// The register of `1 / den`, computed at the first call.
+    fn recip(&mut self, den: &Den) -> u32 {
+        if let Some(&r) = self.recips.get(den) {
+            return r;
+        }
+        let x = self.denominator(den);
+        let r = self.fresh();
+        let one = self.constant(1.0);
+        self.ops.push(Op::Div(r, one, x));
+        self.recips.insert(den.clone(), r);
+        r
+    }
+
+    /// `d₁^k₁·d₂^k₂…` into a register (a lone `d₁` is its own).
+    fn denominator(&mut self, bases: &[(Expr, u32)]) -> u32 {
         let mut den: Option<u32> = None;
-        for &(b, k) in &p.den {
+        for &(b, k) in bases {
             let x = self.r(b);
             let x = match k {
                 1 => x,
@@ -552,12 +625,7 @@ impl Builder<'_> {
                 }
             });
         }
-        let num = match acc {
-            Some(a) => a,
-            None => self.constant(1.0),
-        };
-        let den = den.expect("non-empty denominator");
-        self.ops.push(Op::Div(d, num, den));
+        den.expect("non-empty denominator")
     }
 
     fn table(&mut self, d: u32, id: usize, order: u8, x: Expr) {

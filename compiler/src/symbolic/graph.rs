@@ -54,6 +54,11 @@ pub struct ExprGraph {
     /// Per node, the union of [`symbol_bit`] over its symbols: a clear bit
     /// proves independence of every symbol mapped to it.
     masks: Vec<u64>,
+    /// Per node, whether it depends on parameters and constants only (no
+    /// state, input, time or local): a denominator made of such nodes is
+    /// evaluated as a multiplication by its reciprocal (see
+    /// [`emit`](super::emit)).
+    param_only: Vec<bool>,
     index: HashMap<Node, Expr>,
     tables: Vec<Table>,
     pub(super) diff_memo: HashMap<(Expr, Symbol), Expr>,
@@ -106,7 +111,13 @@ impl ExprGraph {
                 .iter()
                 .fold(0, |m, c| m | self.masks[c.index()]),
         };
+        let param_only = match &node {
+            Node::Const(_) | Node::Symbol(Symbol::Param(_)) => true,
+            Node::Symbol(_) => false,
+            n => n.children().iter().all(|c| self.param_only[c.index()]),
+        };
         self.masks.push(mask);
+        self.param_only.push(param_only);
         self.nodes.push(node.clone());
         self.index.insert(node, e);
         e
@@ -139,6 +150,11 @@ impl ExprGraph {
     /// Whether `e` is the constant 0 (either sign).
     pub fn is_zero(&self, e: Expr) -> bool {
         self.as_const(e) == Some(0.0)
+    }
+
+    /// Whether `e` depends on parameters and constants only.
+    pub fn is_param_only(&self, e: Expr) -> bool {
+        self.param_only[e.index()]
     }
 
     /// The symbol of a symbol node.

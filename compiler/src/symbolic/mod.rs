@@ -21,7 +21,9 @@
 //! * `a − b` is `Add[a, Mul[−1, b]]` and `−a` is `Mul[−1, a]`;
 //! * `a / b` is `Mul[a, Powi(b, −1)]`: a product keeps factors with negative
 //!   exponents, which the interpreter, the printer and the code generator all
-//!   treat as a denominator (`a / b`), never as a multiplication by `1/b`.
+//!   treat as a denominator (`a / b`) — evaluated as a division, except that
+//!   a denominator of parameters only is evaluated as a multiplication by
+//!   its reciprocal, computed once per evaluation (`plan.rs`).
 //!
 //! `Add` and `Mul` are n-ary and flat: no `Add` directly inside an `Add`,
 //! no `Mul` inside a `Mul`, and a constant multiple of a sum inside a sum is
@@ -45,7 +47,10 @@
 //!
 //! The interpreter ([`ExprGraph::eval`], [`Tape`]) and the generated code
 //! evaluate every node with the same operations in the same order (sums left
-//! to right in stored order; products as `((c·f₁)·f₂)… / (d₁·d₂…)`; powers via
+//! to right in stored order; products as `((c·f₁)·f₂)… / (d₁·d₂…)`, or
+//! `((c·f₁)·f₂)… · r` with `r = 1 / (d₁·d₂…)` for a denominator of
+//! parameters; a node whose negation is evaluated too computed once and the
+//! negation as its sign flip, which rounds identically; powers via
 //! [`orrery_runtime::math::powi`] or the multiplications it performs), and
 //! call the same [`orrery_runtime::math`] functions, so interpreted and
 //! compiled models agree bit for bit.
@@ -90,6 +95,7 @@ mod display;
 mod emit;
 mod eval;
 mod graph;
+mod plan;
 mod simplify;
 
 pub use emit::{Assignment, Naming, emit_block, emit_expr, emit_locals};
