@@ -652,6 +652,14 @@ fn model(g: &mut ExprGraph) -> Vec<Expr> {
     let d2 = g.table_d2(id, aw);
     let d12 = g.mul(d1, d2);
     rhs.push(g.sum(&[a, nb, r, d12]));
+    // Denominators of parameters (reciprocals) and a node whose negation
+    // is evaluated too (b, beside −b above).
+    let q1 = g.div(x[1], p[1]);
+    let p01 = g.mul(p[0], p[1]);
+    let q2 = g.div(x[2], p01);
+    let p0sq = g.powi(p[0], 2);
+    let q3 = g.div(t, p0sq);
+    rhs.push(g.sum(&[q1, q2, q3, b]));
     let mut roots = rhs.clone();
     for &f in &rhs {
         for i in 0..3 {
@@ -724,4 +732,255 @@ fn the_model_block_is_readable() {
     assert!(!code.contains("+ -"), "{code}");
     assert!(!code.contains("* 1.0"), "{code}");
     assert!(!code.contains("(-1.0) *"), "{code}");
+}
+
+/// Text of `dx[i] = …` lines and `let` lines of a block, trimmed.
+fn lines(ts: &TokenStream) -> Vec<String> {
+    pretty(ts)
+        .lines()
+        .map(|l| l.trim().to_string())
+        .filter(|l| !l.is_empty() && l != "fn f() {" && l != "}")
+        .collect()
+}
+
+#[test]
+fn denominators_of_parameters_become_reciprocals_computed_once_per_block() {
+    let mut g = ExprGraph::new();
+    let x: Vec<Expr> = (0..3).map(|i| g.symbol(Symbol::State(i))).collect();
+    let (j, l) = (g.symbol(Symbol::Param(0)), g.symbol(Symbol::Param(1)));
+    let jl = g.mul(j, l);
+    let two = g.constant(2.0);
+    let values = [
+        g.div(x[0], j),
+        g.div(x[1], j),
+        g.div(x[0], jl),
+        g.div(x[2], jl),
+        g.div(two, j),
+        g.div(x[2], l),    // the only division by l alone
+        g.div(x[0], x[1]), // a state in the denominator: a division
+    ];
+    let assignments: Vec<Assignment> = values
+        .iter()
+        .enumerate()
+        .map(|(i, &value)| Assignment {
+            target: target(i),
+            value,
+        })
+        .collect();
+    let block = emit_block(&g, &assignments, &naming());
+    let got = lines(&block);
+    let want = [
+        "let r_p_0 = 1.0 / p[0];",
+        "let r_p_0_p_1 = 1.0 / (p[0] * p[1]);",
+        "dx[0] = x[0] * r_p_0;",
+        "dx[1] = x[1] * r_p_0;",
+        "dx[2] = x[0] * r_p_0_p_1;",
+        "dx[3] = x[2] * r_p_0_p_1;",
+        "dx[4] = 2.0 * r_p_0;",
+        "dx[5] = x[2] * (1.0 / p[1]);",
+        "dx[6] = x[0] / x[1];",
+    ];
+    assert_eq!(got, want);
+
+    // The values: multiplications by the reciprocals, written out by hand,
+    // bit for bit — from the emitted code and from the interpreter.
+    let (xs, ps) = ([0.3, -7.0, 1.0 / 3.0], [0.7, 49.0]);
+    let r0 = 1.0 / ps[0];
+    let r01 = 1.0 / (ps[0] * ps[1]);
+    let expected = [
+        xs[0] * r0,
+        xs[1] * r0,
+        xs[0] * r01,
+        xs[2] * r01,
+        2.0 * r0,
+        xs[2] * (1.0 / ps[1]),
+        xs[0] / xs[1],
+    ];
+    let out = run(&block, &[], &xs, &ps, &[], 0.0);
+    let env = Env {
+        states: &xs,
+        params: &ps,
+        inputs: &[],
+        time: 0.0,
+        locals: &[],
+    };
+    let interpreted = g.eval(&values, &env);
+    for (i, &e) in expected.iter().enumerate() {
+        assert_eq!(out[i].1.to_bits(), e.to_bits(), "dx[{i}]");
+        assert_eq!(interpreted[i].to_bits(), e.to_bits(), "interpreted dx[{i}]");
+    }
+    // At least one of them differs from the plain division in the last bit
+    // (the reason the snapshots changed), and by no more than that.
+    let plain = [
+        xs[0] / ps[0],
+        xs[1] / ps[0],
+        xs[0] / (ps[0] * ps[1]),
+        xs[2] / (ps[0] * ps[1]),
+        2.0 / ps[0],
+        xs[2] / ps[1],
+        xs[0] / xs[1],
+    ];
+    assert!(expected.iter().zip(&plain).any(|(a, b)| a != b));
+    for (a, b) in expected.iter().zip(&plain) {
+        assert!(
+            (a - b).abs() <= 2.0 * f64::EPSILON * b.abs(),
+            "{a:e} vs {b:e}"
+        );
+    }
+}
+
+#[test]
+fn a_reciprocal_is_the_same_value_in_every_block_and_without_cse() {
+    // x/J alone (one use: written `x * (1.0 / J)`), in a block where 1/J is
+    // shared, and the node 1/J itself: all the same bits.
+    let mut g = ExprGraph::new();
+    let (x, y) = (g.symbol(Symbol::State(0)), g.symbol(Symbol::State(1)));
+    let j = g.symbol(Symbol::Param(0));
+    let q = g.div(x, j);
+    let w = g.div(y, j);
+    let inv = g.powi(j, -1);
+    let alone = emit_block(
+        &g,
+        &[Assignment {
+            target: target(0),
+            value: q,
+        }],
+        &naming(),
+    );
+    assert_eq!(lines(&alone), ["dx[0] = x[0] * (1.0 / p[0]);"]);
+    let shared = emit_block(
+        &g,
+        &[q, w, inv]
+            .iter()
+            .enumerate()
+            .map(|(i, &value)| Assignment {
+                target: target(i),
+                value,
+            })
+            .collect::<Vec<_>>(),
+        &naming(),
+    );
+    assert_eq!(
+        lines(&shared),
+        [
+            "let r_p_0 = 1.0 / p[0];",
+            "dx[0] = x[0] * r_p_0;",
+            "dx[1] = x[1] * r_p_0;",
+            "dx[2] = r_p_0;",
+        ]
+    );
+    let (xs, ps) = ([0.1, 0.2], [3.0]);
+    let a = run(&alone, &[], &xs, &ps, &[], 0.0);
+    let b = run(&shared, &[], &xs, &ps, &[], 0.0);
+    let bare = emit_expr(&g, q, &naming());
+    let c = run(&quote! { dx[0] = #bare; }, &[], &xs, &ps, &[], 0.0);
+    assert_eq!(a[0].1.to_bits(), b[0].1.to_bits());
+    assert_eq!(a[0].1.to_bits(), c[0].1.to_bits());
+    assert_eq!(b[2].1.to_bits(), (1.0f64 / 3.0).to_bits());
+}
+
+#[test]
+fn a_reciprocal_avoids_names_in_scope() {
+    let mut g = ExprGraph::new();
+    let x = g.symbol(Symbol::State(0));
+    let j = g.symbol(Symbol::Param(0));
+    let local = g.symbol(Symbol::Local(0));
+    let q = g.div(x, j);
+    let e = g.mul(local, j);
+    let w = g.div(e, j);
+    let names = vec![Ident::new("r_p_0", Span::call_site())];
+    let c = g.constant(1.5);
+    let block = emit_locals(
+        &g,
+        &[(names[0].clone(), c)],
+        &[
+            Assignment {
+                target: target(0),
+                value: q,
+            },
+            Assignment {
+                target: target(1),
+                value: w,
+            },
+        ],
+        &TestNaming { locals: names },
+    );
+    assert_eq!(
+        lines(&block),
+        [
+            "let r_p_0_ = 1.0 / p[0];",
+            "let r_p_0 = 1.5;",
+            "dx[0] = x[0] * r_p_0_;",
+            "dx[1] = p[0] * r_p_0 * r_p_0_;",
+        ]
+    );
+}
+
+#[test]
+fn a_negation_shares_the_temporary_of_its_node() {
+    let mut g = ExprGraph::new();
+    let x: Vec<Expr> = (0..4).map(|i| g.symbol(Symbol::State(i))).collect();
+    let s = g.sin(x[0]);
+    // e = x1·x2·sin(x0) and 2.5·e, each with its negation.
+    let e = g.product(&[s, x[1], x[2]]);
+    let ne = g.neg(e);
+    let e25 = g.scale(2.5, e);
+    let ne25 = g.scale(-2.5, e);
+    let diff = g.sub(x[3], e); // x3 − e: the negation as a term of a sum
+    let values = [e, ne, diff, ne25, e25];
+    let assignments: Vec<Assignment> = values
+        .iter()
+        .enumerate()
+        .map(|(i, &value)| Assignment {
+            target: target(i),
+            value,
+        })
+        .collect();
+    let block = emit_block(&g, &assignments, &naming());
+    assert_eq!(
+        lines(&block),
+        [
+            "let t0 = ::orrery_runtime::math::sin(x[0]);",
+            "let t1 = x[1] * x[2] * t0;",
+            "dx[0] = t1;",
+            "dx[1] = -t1;",
+            "dx[2] = x[3] - t1;",
+            "let t2 = 2.5 * x[1] * x[2] * t0;",
+            "dx[3] = -t2;",
+            "dx[4] = t2;",
+        ]
+    );
+    // Without sharing each negation is a product of its own; with it, the
+    // interpreter spends one instruction on each (a sign flip, or the
+    // subtraction in the sum).
+    let together = g.tape(&values).len();
+    let positive = g.tape(&[e, e25]).len();
+    assert_eq!(together, positive + 3);
+
+    // The bits: the negations are exact, so the same as the products
+    // computed directly (in Rust, independently), emitted and interpreted.
+    let xs = [0.7, -1.3, 2.9, 0.1];
+    // (Products in canonical order: states, then compound factors.)
+    let sin = orrery_runtime::math::sin(xs[0]);
+    let direct_e = xs[1] * xs[2] * sin;
+    let expected = [
+        direct_e,
+        -1.0 * xs[1] * xs[2] * sin,
+        xs[3] - direct_e,
+        -2.5 * xs[1] * xs[2] * sin,
+        2.5 * xs[1] * xs[2] * sin,
+    ];
+    let out = run(&block, &[], &xs, &[], &[], 0.0);
+    let env = Env {
+        states: &xs,
+        params: &[],
+        inputs: &[],
+        time: 0.0,
+        locals: &[],
+    };
+    let interpreted = g.eval(&values, &env);
+    for (i, &w) in expected.iter().enumerate() {
+        assert_eq!(out[i].1.to_bits(), w.to_bits(), "dx[{i}]");
+        assert_eq!(interpreted[i].to_bits(), w.to_bits(), "interpreted dx[{i}]");
+    }
 }

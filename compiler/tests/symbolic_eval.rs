@@ -247,3 +247,28 @@ fn division_is_evaluated_as_division() {
         assert_eq!(v[1].to_bits(), (a / (a * b)).to_bits());
     }
 }
+
+#[test]
+fn a_reciprocal_of_a_parameter_follows_the_parameter_register() {
+    // The register file is prepared once and parameters are written into
+    // it (as the interpreted model's `set_param` does): the reciprocal is
+    // an instruction of every run, never a value cached beside them.
+    let mut g = ExprGraph::new();
+    let (x, y) = (g.symbol(Symbol::State(0)), g.symbol(Symbol::State(1)));
+    let j = g.symbol(Symbol::Param(0));
+    let roots = [g.div(x, j), g.div(y, j)];
+    let tape = g.tape(&roots);
+    // One division (the reciprocal) and two multiplications.
+    assert_eq!(tape.len(), 3);
+    let l = tape.layout();
+    let mut r = tape.registers();
+    r[l.state(0)] = 1.0;
+    r[l.state(1)] = 5.0;
+    for jv in [3.0, 7.0, 0.1] {
+        r[l.param(0)] = jv;
+        tape.run(&mut r);
+        let got = [r[tape.root_register(0)], r[tape.root_register(1)]];
+        assert_eq!(got[0].to_bits(), (1.0 * (1.0 / jv)).to_bits(), "J = {jv}");
+        assert_eq!(got[1].to_bits(), (5.0 * (1.0 / jv)).to_bits(), "J = {jv}");
+    }
+}
