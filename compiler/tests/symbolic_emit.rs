@@ -839,6 +839,7 @@ fn a_reciprocal_is_the_same_value_in_every_block_and_without_cse() {
     let q = g.div(x, j);
     let w = g.div(y, j);
     let inv = g.powi(j, -1);
+    let minus_inv = g.neg(inv);
     let alone = emit_block(
         &g,
         &[Assignment {
@@ -850,7 +851,7 @@ fn a_reciprocal_is_the_same_value_in_every_block_and_without_cse() {
     assert_eq!(lines(&alone), ["dx[0] = x[0] * (1.0 / p[0]);"]);
     let shared = emit_block(
         &g,
-        &[q, w, inv]
+        &[q, w, inv, minus_inv]
             .iter()
             .enumerate()
             .map(|(i, &value)| Assignment {
@@ -867,7 +868,12 @@ fn a_reciprocal_is_the_same_value_in_every_block_and_without_cse() {
             "dx[0] = x[0] * r_p_0;",
             "dx[1] = x[1] * r_p_0;",
             "dx[2] = r_p_0;",
+            "dx[3] = -r_p_0;",
         ]
+    );
+    assert_eq!(
+        emit_expr(&g, minus_inv, &naming()).to_string(),
+        "- (1.0 / p [0])"
     );
     let (xs, ps) = ([0.1, 0.2], [3.0]);
     let a = run(&alone, &[], &xs, &ps, &[], 0.0);
@@ -877,6 +883,18 @@ fn a_reciprocal_is_the_same_value_in_every_block_and_without_cse() {
     assert_eq!(a[0].1.to_bits(), b[0].1.to_bits());
     assert_eq!(a[0].1.to_bits(), c[0].1.to_bits());
     assert_eq!(b[2].1.to_bits(), (1.0f64 / 3.0).to_bits());
+    assert_eq!(b[3].1.to_bits(), (-1.0f64 / 3.0).to_bits());
+    let env = Env {
+        states: &xs,
+        params: &ps,
+        inputs: &[],
+        time: 0.0,
+        locals: &[],
+    };
+    assert_eq!(
+        g.eval(&[minus_inv], &env)[0].to_bits(),
+        (-1.0f64 / 3.0).to_bits()
+    );
 }
 
 #[test]

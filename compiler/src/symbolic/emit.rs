@@ -461,8 +461,16 @@ impl<'a> Emitter<'a> {
             .map(|c| if abs_coef { c.abs() } else { c })
             .filter(|&c| c != 1.0);
         let by_reciprocal = plan::reciprocal_den(self.g, &p);
-        if by_reciprocal && coef.is_none() && p.num.is_empty() {
-            return self.reciprocal(&p.den);
+        if by_reciprocal && p.num.is_empty() {
+            match coef {
+                None => return self.reciprocal(&p.den),
+                // −1/J: the sign flip the interpreter performs too.
+                Some(c) if c == -1.0 => {
+                    let r = wrap(self.reciprocal(&p.den), Prec::Unary);
+                    return (quote! { -#r }, Prec::Unary);
+                }
+                Some(_) => {}
+            }
         }
         let neg = coef == Some(-1.0);
         let mut acc: Option<(TokenStream, Prec)> = match coef {

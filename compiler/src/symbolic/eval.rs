@@ -120,7 +120,7 @@ enum Op {
     /// d = a + b·c, rounded twice like the generated `a + b * c`.
     MulAdd(u32, u32, u32, u32),
     Sq(u32, u32),
-    /// d = −a (a node evaluated as the negation of another).
+    /// d = −a (a node evaluated as the negation of another, and −1/J).
     Neg(u32, u32),
     Powi(u32, u32, i32),
     Min(u32, u32, u32),
@@ -537,6 +537,12 @@ impl Builder<'_> {
         let last_num = p.num.len();
         let has_den = !p.den.is_empty();
         if plan::reciprocal_den(self.g, &p) {
+            if p.coef == Some(-1.0) && p.num.is_empty() {
+                // −1/J, written `-r` by the code generator.
+                let r = self.recip(&p.den);
+                self.ops.push(Op::Neg(d, r));
+                return;
+            }
             for &f in &p.num {
                 let x = self.r(f);
                 acc = Some(match acc {
