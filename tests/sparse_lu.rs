@@ -118,6 +118,9 @@ fn check_model(name: &str, model: &impl Model, plan: LuPlan<'_>) -> usize {
         let (x, u, du) = random_point(&mut rng, &d);
         let mut jac = vec![0.0; n * n];
         model.jacobian(0.3, &x, &u, &du, &mut jac);
+        // J's values in the plan's entry order, which the factorization reads.
+        let mut values = vec![0.0; plan.entries.len()];
+        sparse::gather(&plan, &jac, &mut values);
         // Rodas4's γ = 0.25 and steps from 1 µs to 0.1 s.
         for h in [1e-6, 1e-5, 1e-4, 1e-3, 1e-1] {
             let shift = 1.0 / (0.25 * h);
@@ -126,11 +129,11 @@ fn check_model(name: &str, model: &impl Model, plan: LuPlan<'_>) -> usize {
             let reference = reference_solve(n, &m, &b);
             let mut vals = vec![f64::NAN; plan.slots];
             tried += 1;
-            match sparse::factor(&plan, &jac, shift, &mut vals) {
+            match sparse::factor(&plan, &values, shift, &mut vals) {
                 Ok(()) => {
                     let mut xs = b.clone();
                     sparse::solve(&plan, &vals, &mut xs);
-                    let omega = sparse::backward_error(&plan, &jac, shift, &b, &xs);
+                    let omega = sparse::backward_error(&plan, &values, shift, &b, &xs);
                     worst = worst.max(omega);
                     if omega.is_nan() || omega > MAX_BACKWARD_ERROR {
                         // The integrator would fall back here.
@@ -207,8 +210,24 @@ fn check_compiled(name: &str, model: &impl Model, plan: LuPlan<'static>) {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     for _ in 0..40 {
         let (x, u, du) = random_point(&mut rng, &d);
-        let mut jac = vec![0.0; n * n];
-        model.jacobian(0.3, &x, &u, &du, &mut jac);
+        let mut dense = vec![0.0; n * n];
+        model.jacobian(0.3, &x, &u, &du, &mut dense);
+        // The generated values function writes exactly the dense Jacobian's
+        // entries at the plan's pattern, and zeros are all the dense form
+        // holds elsewhere.
+        let mut jac = vec![f64::NAN; plan.entries.len()];
+        assert!(model.jacobian_values(0.3, &x, &u, &du, &mut jac));
+        let mut gathered = vec![f64::NAN; plan.entries.len()];
+        sparse::gather(&plan, &dense, &mut gathered);
+        assert_eq!(bits(&jac), bits(&gathered), "{name}: Jacobian values");
+        let off_pattern = (0..n * n)
+            .filter(|d| {
+                plan.entries
+                    .binary_search_by_key(&(*d as u32), |e| e.0)
+                    .is_err()
+            })
+            .all(|d| dense[d].to_bits() == 0);
+        assert!(off_pattern, "{name}: a non-zero outside the pattern");
         for h in [1e-6, 1e-3, 1e-1] {
             let shift = 1.0 / (0.25 * h);
             let (mut code, mut tape) = (vec![f64::NAN; plan.slots], vec![f64::NAN; plan.slots]);
@@ -236,7 +255,10 @@ fn check_compiled(name: &str, model: &impl Model, plan: LuPlan<'static>) {
     // Short buffers are refused, not indexed: a rejected pivot, the tape's
     // solve.
     let mut short = vec![0.0; plan.slots - 1];
-    assert!(sparse::factor(&plan, &vec![0.0; n * n], 1.0, &mut short).is_err());
+    assert!(sparse::factor(&plan, &vec![0.0; plan.entries.len()], 1.0, &mut short).is_err());
+    let mut full = vec![0.0; plan.slots];
+    let few = vec![1.0; plan.entries.len() - 1];
+    assert!(sparse::factor(&plan, &few, 1.0, &mut full).is_err());
 }
 
 #[test]
@@ -346,7 +368,8 @@ impl System<2> for DenseOscillator {
 fn a_near_singular_static_pivot_is_caught_and_the_dense_lu_takes_over() {
     let sys = Oscillator::new();
     let plan = sys.plan.as_plan();
-    let jac = [0.0, 1.0, -1.0, -1e-9];
+    // J's values at the pattern (0, 1), (1, 0), (1, 1).
+    let jac = [1.0, -1.0, -1e-9];
     let solve = |shift: f64| {
         let mut vals = [0.0; 4];
         sparse::factor(&plan, &jac, shift, &mut vals).expect("non-zero pivots");

@@ -358,6 +358,15 @@ fn micro(c: &mut Criterion, fx: &Fixture) {
             black_box(&j);
         })
     });
+    // What the integrator calls with the sparse plan: the structural
+    // non-zeros only, in the plan's order (no N×N buffer to zero).
+    g.bench_function("jacobian_values", |b| {
+        let mut v = [0.0; nine_speed::JACOBIAN_NNZ];
+        b.iter(|| {
+            sys.jacobian_values(black_box(t), black_box(&x), &mut v);
+            black_box(&v);
+        })
+    });
     g.bench_function("jacobian_fd_forward", |b| {
         let mut j = [[0.0; N]; N];
         b.iter(|| {
@@ -401,11 +410,12 @@ fn micro(c: &mut Criterion, fx: &Fixture) {
             black_box((m, r))
         })
     });
-    // The product's factorization: the generated plan (`LU_PLAN`), from the
-    // Jacobian (gather, shift, eliminate), as the integrator calls it.
+    // The product's factorization: the generated plan (`LU_PLAN`), from J's
+    // values (gather, shift, eliminate), as the integrator calls it.
     let plan = nine_speed::LU_PLAN;
     let shift = 1.0 / (H_STEP * GAMMA_RODAS4);
-    let jac_flat = jac.as_flattened().to_vec();
+    let mut jac_flat = vec![0.0; plan.entries.len()];
+    sparse_lu::gather(&plan, jac.as_flattened(), &mut jac_flat);
     g.bench_function("lu_sparse", |b| {
         let mut vals = vec![0.0; plan.slots];
         b.iter(|| {
@@ -1037,7 +1047,8 @@ fn breakdown(fx: &Fixture, since: SystemTime) {
     const STAGES: f64 = 6.0; // Rodas4: 6 stages = 6 solves, 5 rhs per attempt
     let (Some(rhs), Some(jac), Some(dfdt), Some(_), Some(lu), Some(sol)) = (
         m("rhs"),
-        m("jacobian"),
+        // The integrator's Jacobian: the values at the plan's pattern.
+        m("jacobian_values").or(m("jacobian")),
         m("dfdt"),
         m("iteration_matrix"),
         m("lu_dense"),

@@ -86,8 +86,8 @@ fn factor_dense<const N: usize>(a: &mut [[f64; N]; N], piv: &mut [usize; N]) -> 
 }
 
 /// The factorization the integrator runs per step: the sparse LU along the
-/// model's generated plan (`LU_PLAN`), from the dense row-major Jacobian
-/// (gather, shift 1/(hγ), eliminate). Without the backward-error check of
+/// model's generated plan (`LU_PLAN`), from J's values in the plan's entry
+/// order (gather, shift 1/(hγ), eliminate). Without the backward-error check of
 /// the first solve, which the integrator adds.
 fn factor_iteration_matrix(plan: &LuPlan<'_>, jac: &[f64], shift: f64, vals: &mut [f64]) -> bool {
     sparse::factor(plan, jac, shift, vals).is_ok()
@@ -109,7 +109,10 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
     }
     let plan = sys.lu_plan().expect("generated models carry their LU plan");
     assert!(plan.is_consistent(N), "{id}: a consistent plan");
-    let jac_flat = jac.as_flattened().to_vec();
+    // J's values in the plan's entry order, as the integrator hands them
+    // to the factorization.
+    let mut jac_flat = vec![0.0; plan.entries.len()];
+    sparse::gather(&plan, jac.as_flattened(), &mut jac_flat);
     let shift = 1.0 / (H_STEP * GAMMA_RODAS4);
     let mut vals = vec![0.0; plan.slots];
     assert!(

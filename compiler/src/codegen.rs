@@ -265,13 +265,27 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
         eq.locals.iter().map(|l| (ident(&l.name), l.expr)).collect();
     let out_body = emit_locals(g, &all_locals, &[], &naming);
 
-    // Jacobian: structural non-zeros of the expanded system.
+    // The sparse LU plan over the Jacobian pattern; its entries are the
+    // pattern in row-major order, which is the order the expanded system
+    // lists the Jacobian in (row by row, columns ascending).
+    let plan = lu_plan_of(eq.states.len(), &ex.jacobian);
+    assert!(
+        plan.entries.len() == ex.jacobian.len()
+            && plan
+                .entries
+                .iter()
+                .zip(&ex.jacobian)
+                .all(|(&(d, _), &(i, j, _))| d as usize == i * eq.states.len() + j),
+        "the Jacobian pattern is not row-major without duplicates"
+    );
+    // Jacobian: its structural non-zeros, the k-th of the pattern into
+    // `jac[k]` (the values the sparse LU reads; the dense form scatters them).
     let jac_assign: Vec<Assignment> = ex
         .jacobian
         .iter()
-        .map(|&(i, j, e)| {
-            // Row-major flat index i·N + j.
-            let k = lit(i * eq.states.len() + j);
+        .enumerate()
+        .map(|(k, &(_, _, e))| {
+            let k = lit(k);
             Assignment {
                 target: quote!(jac[#k]),
                 value: e,
@@ -284,7 +298,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
         let (i, j) = (lit(i), lit(j));
         quote!((#i, #j))
     });
-    let lu_plan = lu_plan_tokens(rt, eq.states.len(), &ex.jacobian);
+    let lu_plan = lu_plan_tokens(rt, &plan);
 
     // ∂f/∂t.
     let ft_assign: Vec<Assignment> = ex
@@ -442,6 +456,15 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                     jacobian_at(&self.params, t, x, &u, &du, array_mut(jac.as_flattened_mut()));
                 }
 
+                fn jacobian_values(&self, t: f64, x: &[f64; N], values: &mut [f64]) -> bool {
+                    let Some(values) = values.first_chunk_mut::<JACOBIAN_NNZ>() else {
+                        return false;
+                    };
+                    let (u, du) = self.signals(t);
+                    jacobian_values_at(&self.params, t, x, &u, &du, values);
+                    true
+                }
+
                 fn dfdt(&self, t: f64, x: &[f64; N], ft: &mut [f64; N]) {
                     let (u, du) = self.signals(t);
                     dfdt_at(&self.params, t, x, &u, &du, ft);
@@ -481,6 +504,11 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
 
                 fn jacobian(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], jac: &mut [f64]) {
                     jacobian_at(&self.params, t, array(x), array(u), array(du), array_mut(jac));
+                }
+
+                fn jacobian_values(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], values: &mut [f64]) -> bool {
+                    jacobian_values_at(&self.params, t, array(x), array(u), array(du), array_mut(values));
+                    true
                 }
 
                 fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]) {
@@ -527,10 +555,21 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                 #rhs_body
             }
 
-            /// ∂f/∂x, row-major N·N: every entry is written.
+            /// ∂f/∂x, row-major N·N: every entry is written (the values of
+            /// [`jacobian_values_at`] at [`JACOBIAN_PATTERN`], zeros elsewhere).
             fn jacobian_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], jac: &mut [f64; N * N]) {
-                #bindings
+                let mut values = [0.0; JACOBIAN_NNZ];
+                jacobian_values_at(params, t, x, u, du, &mut values);
                 *jac = [0.0; N * N];
+                for (&(i, j), &v) in JACOBIAN_PATTERN.iter().zip(&values) {
+                    jac[i * N + j] = v;
+                }
+            }
+
+            /// ∂f/∂x's structural non-zeros in [`JACOBIAN_PATTERN`] order
+            /// (= `LU_PLAN`'s entries): what the sparse LU reads.
+            fn jacobian_values_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], jac: &mut [f64; JACOBIAN_NNZ]) {
+                #bindings
                 #jac_body
             }
 
@@ -830,16 +869,19 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
 /// The runtime's description types, as the compiler sees them.
 use orrery_runtime::model as model_id;
 
-/// The generated `LU_PLAN` static: the runtime's planner run on the
-/// Jacobian pattern at compile time, written out as literals (the same
-/// planner builds the plan of an interpreted model at run time, so both
-/// factor identically).
-fn lu_plan_tokens<E>(rt: &TokenStream, n: usize, jacobian: &[(usize, usize, E)]) -> TokenStream {
+/// The runtime's planner run on the Jacobian pattern at compile time (the
+/// same planner builds the plan of an interpreted model at run time, so
+/// both factor identically).
+fn lu_plan_of<E>(n: usize, jacobian: &[(usize, usize, E)]) -> orrery_runtime::sparse::OwnedLuPlan {
     let pattern: Vec<(u32, u32)> = jacobian
         .iter()
         .map(|&(i, j, _)| (i as u32, j as u32))
         .collect();
-    let plan = orrery_runtime::sparse::OwnedLuPlan::build(n, &pattern);
+    orrery_runtime::sparse::OwnedLuPlan::build(n, &pattern)
+}
+
+/// The generated `LU_PLAN` static: the plan written out as literals.
+fn lu_plan_tokens(rt: &TokenStream, plan: &orrery_runtime::sparse::OwnedLuPlan) -> TokenStream {
     let pairs = |v: &[(u32, u32)]| {
         let items = v.iter().map(|&(a, b)| {
             let (a, b) = (lit(a as usize), lit(b as usize));
@@ -860,7 +902,7 @@ fn lu_plan_tokens<E>(rt: &TokenStream, n: usize, jacobian: &[(usize, usize, E)])
         list(&plan.updates),
     );
     let (n, slots) = (lit(plan.n), lit(plan.slots));
-    let compiled = lu_compiled_tokens(rt, &plan);
+    let compiled = lu_compiled_tokens(rt, plan);
     quote! {
         #rt::LuPlan {
             n: #n,
@@ -885,15 +927,16 @@ fn lu_plan_tokens<E>(rt: &TokenStream, n: usize, jacobian: &[(usize, usize, E)])
 /// planner built, so the tape and its code cannot disagree.
 fn lu_compiled_tokens(rt: &TokenStream, plan: &orrery_runtime::sparse::OwnedLuPlan) -> TokenStream {
     let n = plan.n;
-    let nn = lit(n * n);
+    let nnz = lit(plan.entries.len());
     let slots = lit(plan.slots);
     let u = |x: u32| lit(x as usize);
 
-    // Gather: every slot's initial value, −J at the pattern, +shift on the
-    // diagonal, 0 for fill-in (the tape zeroes, negates, then adds).
+    // Gather: every slot's initial value, −J at the pattern (the k-th entry
+    // is J's k-th value), +shift on the diagonal, 0 for fill-in (the tape
+    // zeroes, negates, then adds).
     let mut init: Vec<Option<usize>> = vec![None; plan.slots];
-    for &(d, s) in &plan.entries {
-        init[s as usize] = Some(d as usize);
+    for (k, &(_, s)) in plan.entries.iter().enumerate() {
+        init[s as usize] = Some(k);
     }
     let mut is_diag = vec![false; plan.slots];
     for &s in &plan.diag {
@@ -995,7 +1038,7 @@ fn lu_compiled_tokens(rt: &TokenStream, plan: &orrery_runtime::sparse::OwnedLuPl
         let mut terms = Vec::new();
         while e < plan.entries.len() && (plan.entries[e].0 as usize) < (i + 1) * n {
             let d = plan.entries[e].0 as usize;
-            let (dl, cl) = (lit(d), lit(d - i * n));
+            let (dl, cl) = (lit(e), lit(d - i * n));
             terms.push(quote! {
                 let p = j[#dl] * x[#cl];
                 r -= p;
@@ -1019,7 +1062,7 @@ fn lu_compiled_tokens(rt: &TokenStream, plan: &orrery_runtime::sparse::OwnedLuPl
     quote! {
         /// `LU_PLAN`'s factorization as straight-line code.
         fn factor(jac: &[f64], shift: f64, v: &mut [f64]) -> Result<(), #rt::sparse::PivotRejected> {
-            let (Some(j), Some(v)) = (jac.first_chunk::<#nn>(), v.first_chunk_mut::<#slots>()) else {
+            let (Some(j), Some(v)) = (jac.first_chunk::<#nnz>(), v.first_chunk_mut::<#slots>()) else {
                 return Err(#rt::sparse::PivotRejected(0));
             };
             #(#gather)*
@@ -1038,7 +1081,7 @@ fn lu_compiled_tokens(rt: &TokenStream, plan: &orrery_runtime::sparse::OwnedLuPl
         /// `LU_PLAN`'s backward error as straight-line code.
         #[allow(unused_mut)]
         fn backward_error(jac: &[f64], shift: f64, b: &[f64], x: &[f64]) -> Option<f64> {
-            let (Some(j), Some(b), Some(x)) = (jac.first_chunk::<#nn>(), b.first_chunk::<#nlit>(), x.first_chunk::<#nlit>()) else {
+            let (Some(j), Some(b), Some(x)) = (jac.first_chunk::<#nnz>(), b.first_chunk::<#nlit>(), x.first_chunk::<#nlit>()) else {
                 return None;
             };
             let mut worst = 0.0;

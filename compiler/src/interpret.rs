@@ -189,6 +189,24 @@ impl Model for InterpretedModel {
         });
     }
 
+    /// The Jacobian tape's roots are the pattern's entries in order.
+    fn jacobian_values(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        du: &[f64],
+        values: &mut [f64],
+    ) -> bool {
+        check_len("values", values.len(), self.pattern.len());
+        self.jacobian.eval(t, x, u, du, |tape, r| {
+            for (k, v) in values.iter_mut().enumerate() {
+                *v = r[tape.root_register(k)];
+            }
+        });
+        true
+    }
+
     fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]) {
         check_len("ft", ft.len(), x.len());
         self.dfdt.eval(t, x, u, du, |tape, r| {

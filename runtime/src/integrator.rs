@@ -243,6 +243,10 @@ where
         self.0.jacobian(t, arr(x), jac);
     }
     #[inline(always)]
+    fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool {
+        self.0.jacobian_values(t, arr(x), values)
+    }
+    #[inline(always)]
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
         self.0.dfdt(t, arr(x), arr_mut(ft));
     }

@@ -641,6 +641,24 @@ pub trait Model {
     /// ∂f/∂x, dense row-major, every entry written.
     fn jacobian(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], jac: &mut [f64]);
 
+    /// ∂f/∂x's structural non-zeros only, in the row-major order of the
+    /// description's `jacobian_pattern` (`values` exactly that long), for
+    /// an integrator factoring along a sparse plan
+    /// (`crate::System::jacobian_values`). Returns whether it wrote them;
+    /// the default does not (`false`), and the caller uses
+    /// [`jacobian`](Self::jacobian).
+    fn jacobian_values(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        du: &[f64],
+        values: &mut [f64],
+    ) -> bool {
+        let _ = (t, x, u, du, values);
+        false
+    }
+
     /// ∂f/∂t = Σ_k ∂f/∂u_k · du_k/dt.
     fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]);
 

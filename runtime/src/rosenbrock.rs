@@ -75,14 +75,23 @@ impl Dim for Runtime {
 /// A Jacobian buffer the core can read as a dense row-major n·n slice.
 /// The system writes it in its own shape (`[[f64; N]; N]` for a
 /// `System<N>`, a flat slice for a `DynSystem`).
+///
+/// With a sparse plan the same buffer holds J's values instead, in the
+/// plan's entry order in its first `entries.len()` slots (`sparse` module).
 pub(crate) trait Flat {
     /// The n·n entries, row-major.
     fn flat(&self) -> &[f64];
+    /// The same, mutable.
+    fn flat_mut(&mut self) -> &mut [f64];
 }
 
 impl Flat for [f64] {
     #[inline(always)]
     fn flat(&self) -> &[f64] {
+        self
+    }
+    #[inline(always)]
+    fn flat_mut(&mut self) -> &mut [f64] {
         self
     }
 }
@@ -91,6 +100,10 @@ impl<const N: usize> Flat for [[f64; N]; N] {
     #[inline(always)]
     fn flat(&self) -> &[f64] {
         self.as_flattened()
+    }
+    #[inline(always)]
+    fn flat_mut(&mut self) -> &mut [f64] {
+        self.as_flattened_mut()
     }
 }
 
@@ -105,6 +118,9 @@ pub(crate) trait Problem {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
     /// ∂f/∂x.
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut Self::Jac);
+    /// ∂f/∂x's values in the plan's entry order; `false` if the system
+    /// has no such function.
+    fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool;
     /// ∂f/∂t.
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]);
     /// The first breakpoint strictly after t.
@@ -126,6 +142,10 @@ impl<S: DynSystem + ?Sized> Problem for S {
     #[inline]
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) {
         DynSystem::jacobian(self, t, x, jac)
+    }
+    #[inline]
+    fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool {
+        DynSystem::jacobian_values(self, t, x, values)
     }
     #[inline]
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
@@ -299,27 +319,36 @@ enum Fail {
 fn fits(p: &LuPlan<'_>, n: usize) -> bool {
     p.n == n
         && p.slots <= n * n
+        && p.entries.len() <= n * n
         && p.diag.len() == n
         && p.order.len() == n
         && p.lower_start.len() == n + 1
         && p.upper_start.len() == n + 1
 }
 
-/// The dense pivoted LU of 1/(hγ)·I − J (`fac` = 1/(hγ)) into `lu`.
+/// The dense pivoted LU of 1/(hγ)·I − J (`fac` = 1/(hγ)) into `lu`: `jac`
+/// is the dense Jacobian, or with a `plan` its values (then the matrix is
+/// formed from them, bit for bit the one the dense Jacobian gives).
 #[inline]
 fn dense_factor<D: Dim>(
     dim: D,
+    plan: Option<&LuPlan<'_>>,
     jac: &[f64],
     fac: f64,
     lu: &mut [f64],
     piv: &mut [usize],
 ) -> Result<(), Fail> {
     let n = dim.n();
-    for (l, &j) in lu.iter_mut().zip(jac) {
-        *l = -j;
-    }
-    for i in 0..n {
-        lu[i * n + i] += fac;
+    match plan {
+        Some(p) => sparse::iteration_matrix(p, jac, fac, lu),
+        None => {
+            for (l, &j) in lu.iter_mut().zip(jac) {
+                *l = -j;
+            }
+            for i in 0..n {
+                lu[i * n + i] += fac;
+            }
+        }
     }
     lu_factor(dim, lu, piv).map_err(Fail::Singular)
 }
@@ -873,19 +902,27 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 quantity: Quantity::Derivative,
             });
         }
-        sys.jacobian(t, x, w.jac);
-        self.stats.jac_evals += 1;
-        let jac = &w.jac.flat()[..n * n];
-        // With a plan only its pattern can be non-zero (`System::lu_plan`),
-        // so only its entries are checked: 120 of 841 for the paper's model.
+        // With a plan only its pattern can be non-zero (`System::lu_plan`):
+        // the buffer gets J's values in the plan's order, written so by the
+        // system or gathered from its dense Jacobian, and only they are
+        // checked (120 of 841 for the paper's model).
         let bad = match sys.lu_plan().filter(|p| fits(p, n)) {
-            Some(p) => p
-                .entries
-                .iter()
-                .find(|&&(d, _)| jac.get(d as usize).is_some_and(|&v| !is_finite(v)))
-                .map(|&(d, _)| d as usize / n),
-            None => (0..n).position(|i| first_non_finite(&jac[i * n..i * n + n]).is_some()),
+            Some(p) => {
+                let nnz = p.entries.len();
+                if !sys.jacobian_values(t, x, &mut w.jac.flat_mut()[..nnz]) {
+                    sys.jacobian(t, x, w.jac);
+                    sparse::gather_in_place(&p, &mut w.jac.flat_mut()[..n * n]);
+                }
+                let values = &w.jac.flat()[..nnz];
+                first_non_finite(values).map(|k| p.entries[k].0 as usize / n)
+            }
+            None => {
+                sys.jacobian(t, x, w.jac);
+                let jac = &w.jac.flat()[..n * n];
+                (0..n).position(|i| first_non_finite(&jac[i * n..i * n + n]).is_some())
+            }
         };
+        self.stats.jac_evals += 1;
         if let Some(index) = bad {
             return Err(Error::NonFinite {
                 t,
@@ -933,8 +970,13 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         // The sparse plan when the system has one that fits (an O(1) check:
         // a plan from the planner or the compiler is consistent), else, or
         // when a static pivot is rejected, the dense pivoted LU.
-        let plan = sys.lu_plan().filter(|p| fits(p, n));
-        let mut plan = match plan {
+        let planned = sys.lu_plan().filter(|p| fits(p, n));
+        // With a plan `jac` holds J's values (`eval_start`).
+        let jac = match &planned {
+            Some(p) => &jac[..p.entries.len()],
+            None => jac,
+        };
+        let mut plan = match planned {
             Some(p) => match sparse::factor(&p, jac, fac, lu) {
                 Ok(()) => Some(p),
                 Err(_) => {
@@ -945,7 +987,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
             None => None,
         };
         if plan.is_none() {
-            dense_factor(self.dim, jac, fac, lu, piv)?;
+            dense_factor(self.dim, planned.as_ref(), jac, fac, lu, piv)?;
         }
         self.stats.lu_decomps += 1;
         for s in 0..ST {
@@ -992,7 +1034,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                     if omega.is_nan() || omega > sparse::MAX_BACKWARD_ERROR {
                         self.stats.sparse_fallbacks += 1;
                         plan = None;
-                        dense_factor(self.dim, jac, fac, lu, piv)?;
+                        dense_factor(self.dim, Some(&p), jac, fac, lu, piv)?;
                         rhs.copy_from_slice(tmp);
                         lu_solve(self.dim, lu, piv, rhs);
                     }

@@ -15,6 +15,22 @@ pub trait System<const N: usize> {
     /// `jac[i][j] = ∂f_i/∂x_j`. Every entry must be written (zeros included).
     fn jacobian(&self, t: f64, x: &[f64; N], jac: &mut [[f64; N]; N]);
 
+    /// Writes only the Jacobian's structural non-zeros: `values[k]` =
+    /// ∂f_i/∂x_j for the k-th entry (i·N + j) of [`lu_plan`](Self::lu_plan)'s
+    /// `entries` (row-major). Returns whether it did; the default does not
+    /// (`false`, `values` untouched), and the integrator then calls
+    /// [`jacobian`](Self::jacobian) and picks the values out of the dense
+    /// matrix.
+    ///
+    /// Why: with a sparse plan the integrator needs only these values, and
+    /// a dense Jacobian costs zeroing all N² entries to write a few (the
+    /// paper's model: 841 for 120). Generated models write them directly.
+    /// `values` is exactly `entries.len()` long when the integrator calls.
+    fn jacobian_values(&self, t: f64, x: &[f64; N], values: &mut [f64]) -> bool {
+        let _ = (t, x, values);
+        false
+    }
+
     /// Writes the explicit time derivative ∂f/∂t into `ft`.
     ///
     /// Rosenbrock methods need it for non-autonomous systems (pressure ramps);
@@ -71,6 +87,14 @@ pub trait DynSystem {
     /// `jac[i * n + j] = ∂f_i/∂x_j`. Every entry must be written (zeros
     /// included).
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]);
+
+    /// Writes only the Jacobian's values at the plan's entries, if the
+    /// system can (see [`System::jacobian_values`]); the default cannot and
+    /// returns `false`.
+    fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool {
+        let _ = (t, x, values);
+        false
+    }
 
     /// Writes the explicit time derivative ∂f/∂t into `ft`; the default is
     /// an autonomous system, ∂f/∂t = 0.
