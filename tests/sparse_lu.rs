@@ -13,7 +13,7 @@ use common::{Rng, random_point};
 use orrery::compiler::compile_str;
 use orrery::models::{nine_speed, nine_speed_audit, simpson, simpson_audit};
 use orrery::runtime::sparse::{self, MAX_BACKWARD_ERROR, OwnedLuPlan, PivotRejected};
-use orrery::runtime::{Integrator, LuPlan, Model, Options, System};
+use orrery::runtime::{InputSignals, Integrator, LuPlan, Method, Model, Options, System};
 
 /// Gaussian elimination with partial pivoting on a copy of the dense
 /// row-major `a`; solves a·x = b (deliberately not the runtime's own dense
@@ -475,4 +475,166 @@ FC6 = [[0.0, 20.0]]
     );
     assert!(b.steps > 100, "{b:?}");
     assert!(a.steps * 2 <= b.steps * 3, "audit {a:?} against base {b:?}");
+}
+
+/// Inputs u(t) = u0 + du·t: constant rates, so that ∂f/∂t is not zero.
+#[derive(Clone, Copy)]
+struct Ramp<const M: usize> {
+    u0: [f64; M],
+    du: [f64; M],
+}
+
+impl<const M: usize> Ramp<M> {
+    fn new(u: &[f64], du: &[f64]) -> Self {
+        Ramp {
+            u0: u.try_into().expect("M inputs"),
+            du: du.try_into().expect("M rates"),
+        }
+    }
+}
+
+impl<const M: usize> InputSignals<M> for Ramp<M> {
+    fn eval(&self, t: f64, u: &mut [f64; M], du: &mut [f64; M]) {
+        for k in 0..M {
+            u[k] = self.u0[k] + self.du[k] * t;
+            du[k] = self.du[k];
+        }
+    }
+}
+
+/// A system seen through its separate functions only (rhs, the Jacobian's
+/// values, ∂f/∂t): the fused evaluation hidden.
+struct Separate<'a, S>(&'a S);
+
+impl<S: System<N>, const N: usize> System<N> for Separate<'_, S> {
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        self.0.rhs(t, x, dx)
+    }
+    fn jacobian(&self, t: f64, x: &[f64; N], jac: &mut [[f64; N]; N]) {
+        self.0.jacobian(t, x, jac)
+    }
+    fn jacobian_values(&self, t: f64, x: &[f64; N], values: &mut [f64]) -> bool {
+        self.0.jacobian_values(t, x, values)
+    }
+    fn dfdt(&self, t: f64, x: &[f64; N], ft: &mut [f64; N]) {
+        self.0.dfdt(t, x, ft)
+    }
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
+        self.0.lu_plan()
+    }
+}
+
+/// The same with the dense Jacobian only (the integrator gathers the
+/// values from it), as a hand-written system with a plan has it.
+struct DenseOnly<'a, S>(&'a S);
+
+impl<S: System<N>, const N: usize> System<N> for DenseOnly<'_, S> {
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        self.0.rhs(t, x, dx)
+    }
+    fn jacobian(&self, t: f64, x: &[f64; N], jac: &mut [[f64; N]; N]) {
+        self.0.jacobian(t, x, jac)
+    }
+    fn dfdt(&self, t: f64, x: &[f64; N], ft: &mut [f64; N]) {
+        self.0.dfdt(t, x, ft)
+    }
+    fn lu_plan(&self) -> Option<LuPlan<'_>> {
+        self.0.lu_plan()
+    }
+}
+
+/// The fused rhs + Jacobian + ∂f/∂t of `make`'s model against its three
+/// separate functions, bit for bit, at random points; and one Rodas4 step
+/// from each point with the fused evaluation, with the separate functions
+/// and with the dense Jacobian alone: the same step, bit for bit, and the
+/// same counts.
+fn check_fused<S: System<N> + Model, const N: usize>(
+    name: &str,
+    make: impl Fn(&[f64], &[f64]) -> S,
+) {
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut rng = Rng::new(0xF05E_u64.wrapping_add(N as u64));
+    let probe = make(&[], &[]);
+    let d = probe.description();
+    let nnz = System::lu_plan(&probe)
+        .expect("a generated plan")
+        .entries
+        .len();
+    let mut steps_ok = 0;
+    for _ in 0..30 {
+        let (x, u, du) = random_point(&mut rng, &d);
+        let t = 0.3;
+        let model = make(&u, &du);
+        let (mut dx, mut values, mut ft) =
+            (vec![f64::NAN; N], vec![f64::NAN; nnz], vec![f64::NAN; N]);
+        assert!(Model::rhs_jacobian_dfdt(
+            &model,
+            t,
+            &x,
+            &u,
+            &du,
+            &mut dx,
+            &mut values,
+            &mut ft
+        ));
+        let (mut dx1, mut values1, mut ft1) =
+            (vec![f64::NAN; N], vec![f64::NAN; nnz], vec![f64::NAN; N]);
+        Model::rhs(&model, t, &x, &u, &du, &mut dx1);
+        assert!(Model::jacobian_values(&model, t, &x, &u, &du, &mut values1));
+        Model::dfdt(&model, t, &x, &u, &du, &mut ft1);
+        assert_eq!(bits(&dx), bits(&dx1), "{name}: f");
+        assert_eq!(bits(&values), bits(&values1), "{name}: J");
+        assert_eq!(bits(&ft), bits(&ft1), "{name}: ∂f/∂t");
+
+        // Through the integrator (the System side, inputs from the ramp).
+        let x: [f64; N] = x.try_into().expect("N states");
+        let opts = Options::new(Method::Rodas4).with_tol(1e-6, 1e-6);
+        let run = |sys: &dyn Fn(
+            &mut Integrator<N>,
+            &mut [f64; N],
+        ) -> Result<f64, orrery::runtime::Error>| {
+            let mut integ = Integrator::<N>::new(opts).expect("valid options");
+            let mut xs = x;
+            let r = sys(&mut integ, &mut xs)
+                .map(f64::to_bits)
+                .map_err(|e| format!("{e:?}"));
+            (r, xs.map(f64::to_bits), integ.stats())
+        };
+        let fused = run(&|i, xs| i.step_fixed(&model, t, xs, 1e-4));
+        let separate = run(&|i, xs| i.step_fixed(&Separate(&model), t, xs, 1e-4));
+        let dense = run(&|i, xs| i.step_fixed(&DenseOnly(&model), t, xs, 1e-4));
+        assert_eq!(fused, separate, "{name}: fused against separate");
+        assert_eq!(fused, dense, "{name}: fused against dense");
+        steps_ok += fused.0.is_ok() as usize;
+    }
+    // The steps are real ones (not all the same early error).
+    assert!(
+        steps_ok >= 10,
+        "{name}: only {steps_ok} of 30 steps succeeded"
+    );
+}
+
+#[test]
+fn the_fused_evaluation_is_the_separate_functions_bit_for_bit() {
+    check_fused("nine_speed", |u, du| {
+        nine_speed::NineSpeed::new(if u.is_empty() {
+            Ramp::new(&[0.0; nine_speed::M], &[0.0; nine_speed::M])
+        } else {
+            Ramp::new(u, du)
+        })
+    });
+    check_fused("nine_speed_audit", |u, du| {
+        nine_speed_audit::NineSpeedAudit::new(if u.is_empty() {
+            Ramp::new(&[0.0; nine_speed_audit::M], &[0.0; nine_speed_audit::M])
+        } else {
+            Ramp::new(u, du)
+        })
+    });
+    check_fused("simpson", |u, du| {
+        simpson::Simpson::new(if u.is_empty() {
+            Ramp::new(&[0.0; simpson::M], &[0.0; simpson::M])
+        } else {
+            Ramp::new(u, du)
+        })
+    });
 }

@@ -316,6 +316,16 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
         .collect();
     let ft_body = emit_block(g, &ft_assign, &naming);
 
+    // rhs, Jacobian values and ∂f/∂t together, CSE over all their roots
+    // (a step needs all three at one point).
+    let fused_assign: Vec<Assignment> = rhs_assign
+        .iter()
+        .chain(&jac_assign)
+        .chain(&ft_assign)
+        .cloned()
+        .collect();
+    let fused_body = emit_locals(g, &rhs_locals, &fused_assign, &naming);
+
     let listing_doc = " The equation listing: system (2) and the element equations, as derived.";
 
     quote! {
@@ -470,6 +480,22 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                     dfdt_at(&self.params, t, x, &u, &du, ft);
                 }
 
+                fn rhs_jacobian_dfdt(
+                    &self,
+                    t: f64,
+                    x: &[f64; N],
+                    dx: &mut [f64; N],
+                    values: &mut [f64],
+                    ft: &mut [f64; N],
+                ) -> bool {
+                    let Some(values) = values.first_chunk_mut::<JACOBIAN_NNZ>() else {
+                        return false;
+                    };
+                    let (u, du) = self.signals(t);
+                    rhs_jacobian_dfdt_at(&self.params, t, x, &u, &du, dx, values, ft);
+                    true
+                }
+
                 fn next_breakpoint(&self, t: f64) -> Option<f64> {
                     self.inputs.next_breakpoint(t)
                 }
@@ -513,6 +539,23 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
 
                 fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]) {
                     dfdt_at(&self.params, t, array(x), array(u), array(du), array_mut(ft));
+                }
+
+                fn rhs_jacobian_dfdt(
+                    &self,
+                    t: f64,
+                    x: &[f64],
+                    u: &[f64],
+                    du: &[f64],
+                    dx: &mut [f64],
+                    values: &mut [f64],
+                    ft: &mut [f64],
+                ) -> bool {
+                    rhs_jacobian_dfdt_at(
+                        &self.params, t, array(x), array(u), array(du),
+                        array_mut(dx), array_mut(values), array_mut(ft),
+                    );
+                    true
                 }
 
                 fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) {
@@ -578,6 +621,23 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                 #bindings
                 *ft = [0.0; N];
                 #ft_body
+            }
+
+            /// [`rhs_at`], [`jacobian_values_at`] and [`dfdt_at`] in one body,
+            /// each common subexpression computed once: bit for bit the three.
+            fn rhs_jacobian_dfdt_at(
+                params: &Params,
+                t: f64,
+                x: &[f64; N],
+                u: &[f64; M],
+                du: &[f64; M],
+                dx: &mut [f64; N],
+                jac: &mut [f64; JACOBIAN_NNZ],
+                ft: &mut [f64; N],
+            ) {
+                #bindings
+                *ft = [0.0; N];
+                #fused_body
             }
 
             /// Every named output at (t, x, u).

@@ -251,6 +251,18 @@ where
         self.0.dfdt(t, arr(x), arr_mut(ft));
     }
     #[inline(always)]
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool {
+        self.0
+            .rhs_jacobian_dfdt(t, arr(x), arr_mut(dx), values, arr_mut(ft))
+    }
+    #[inline(always)]
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.0.next_breakpoint(t)
     }

@@ -662,6 +662,26 @@ pub trait Model {
     /// ∂f/∂t = Σ_k ∂f/∂u_k · du_k/dt.
     fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]);
 
+    /// [`rhs`](Self::rhs), [`jacobian_values`](Self::jacobian_values) and
+    /// [`dfdt`](Self::dfdt) in one evaluation with their common
+    /// subexpressions computed once (`crate::System::rhs_jacobian_dfdt`),
+    /// bit for bit the separate results. Returns whether it wrote them; the
+    /// default does not (`false`).
+    #[allow(clippy::too_many_arguments)]
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        du: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool {
+        let _ = (t, x, u, du, dx, values, ft);
+        false
+    }
+
     /// Every named output at (t, x, u).
     fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]);
 

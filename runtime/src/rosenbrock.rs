@@ -123,6 +123,15 @@ pub(crate) trait Problem {
     fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool;
     /// ∂f/∂t.
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]);
+    /// f, J's values and ∂f/∂t at once; `false` if the system cannot.
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool;
     /// The first breakpoint strictly after t.
     fn next_breakpoint(&self, t: f64) -> Option<f64>;
     /// The sparse LU plan, if any.
@@ -150,6 +159,17 @@ impl<S: DynSystem + ?Sized> Problem for S {
     #[inline]
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
         DynSystem::dfdt(self, t, x, ft)
+    }
+    #[inline]
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool {
+        DynSystem::rhs_jacobian_dfdt(self, t, x, dx, values, ft)
     }
     #[inline]
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
@@ -879,7 +899,10 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         Ok(())
     }
 
-    /// f, J and ∂f/∂t at the start of a step (f reused when still valid).
+    /// f, J and ∂f/∂t at the start of a step (f reused when still valid):
+    /// with a sparse plan and no valid f, in one fused evaluation if the
+    /// system has it (`System::rhs_jacobian_dfdt`), else one by one. The
+    /// checks and their order (f, then J, then ∂f/∂t) are the same either way.
     #[inline]
     fn eval_start<S: Problem<Jac = W::Jac>>(
         &mut self,
@@ -890,8 +913,16 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         let n = self.dim.n();
         let x = &x[..n];
         let w = &mut self.w.parts();
+        let plan = sys.lu_plan().filter(|p| fits(p, n));
+        let fused = !self.f0_valid
+            && plan.as_ref().is_some_and(|p| {
+                let values = &mut w.jac.flat_mut()[..p.entries.len()];
+                sys.rhs_jacobian_dfdt(t, x, &mut w.f0[..n], values, &mut w.ft[..n])
+            });
         if !self.f0_valid {
-            sys.rhs(t, x, &mut w.f0[..n]);
+            if !fused {
+                sys.rhs(t, x, &mut w.f0[..n]);
+            }
             self.stats.f_evals += 1;
         }
         self.f0_valid = false;
@@ -906,10 +937,10 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         // the buffer gets J's values in the plan's order, written so by the
         // system or gathered from its dense Jacobian, and only they are
         // checked (120 of 841 for the paper's model).
-        let bad = match sys.lu_plan().filter(|p| fits(p, n)) {
+        let bad = match plan {
             Some(p) => {
                 let nnz = p.entries.len();
-                if !sys.jacobian_values(t, x, &mut w.jac.flat_mut()[..nnz]) {
+                if !fused && !sys.jacobian_values(t, x, &mut w.jac.flat_mut()[..nnz]) {
                     sys.jacobian(t, x, w.jac);
                     sparse::gather_in_place(&p, &mut w.jac.flat_mut()[..n * n]);
                 }
@@ -930,7 +961,9 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 quantity: Quantity::Jacobian,
             });
         }
-        sys.dfdt(t, x, &mut w.ft[..n]);
+        if !fused {
+            sys.dfdt(t, x, &mut w.ft[..n]);
+        }
         if let Some(index) = first_non_finite(&w.ft[..n]) {
             return Err(Error::NonFinite {
                 t,

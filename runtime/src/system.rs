@@ -40,6 +40,28 @@ pub trait System<const N: usize> {
         *ft = [0.0; N];
     }
 
+    /// f(t, x) into `dx`, the Jacobian's values (as
+    /// [`jacobian_values`](Self::jacobian_values)) into `values` and ∂f/∂t
+    /// into `ft`, in one evaluation; returns whether it did. The default
+    /// does not (`false`, nothing written), and the integrator calls the
+    /// three functions instead.
+    ///
+    /// Why: a Rosenbrock step needs all three at the same point, and they
+    /// share most of their subexpressions (the friction laws, the clamp
+    /// forces); generated models compute them once for all three. The
+    /// results must be those of the separate functions, bit for bit.
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64; N],
+        dx: &mut [f64; N],
+        values: &mut [f64],
+        ft: &mut [f64; N],
+    ) -> bool {
+        let _ = (t, x, dx, values, ft);
+        false
+    }
+
     /// Times in the future at which f has a kink (for example a corner of a
     /// piecewise-linear pressure command): the first such time strictly after
     /// `t`, if any. Integrators end a step exactly there instead of stepping
@@ -101,6 +123,21 @@ pub trait DynSystem {
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
         let _ = (t, x);
         ft.fill(0.0);
+    }
+
+    /// f, the Jacobian's values and ∂f/∂t in one evaluation, if the system
+    /// can (see [`System::rhs_jacobian_dfdt`]); the default cannot and
+    /// returns `false`.
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool {
+        let _ = (t, x, dx, values, ft);
+        false
     }
 
     /// The first time strictly after `t` at which f has a kink, if any
