@@ -994,7 +994,6 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         let f0 = &w.f0[..n];
         let ft = &w.ft[..n];
         let tmp = &mut w.tmp[..n];
-        let rhs = &mut w.rhs[..n];
         let ynew = &mut w.ynew[..n];
         let u = &mut w.u[..MAX_STAGES * n];
         let (rtol, atol) = (&self.set.rtol[..n], &self.set.atol[..n]);
@@ -1024,6 +1023,10 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         }
         self.stats.lu_decomps += 1;
         for s in 0..ST {
+            // Stage s is built and solved in place in u[s] (no copy of a
+            // right-hand side per stage); the earlier stages are `done`.
+            let (done, rest) = u.split_at_mut(s * n);
+            let rhs = &mut rest[..n];
             if s == 0 {
                 rhs.copy_from_slice(f0);
             } else {
@@ -1031,7 +1034,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 for j in 0..s {
                     let a = tab.a[s][j];
                     if a != 0.0 {
-                        for (ti, &uji) in tmp.iter_mut().zip(&u[j * n..j * n + n]) {
+                        for (ti, &uji) in tmp.iter_mut().zip(&done[j * n..j * n + n]) {
                             *ti += a * uji;
                         }
                     }
@@ -1052,7 +1055,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 let c = tab.c[s][j];
                 if c != 0.0 {
                     let hc = c / h;
-                    for (r, &uji) in rhs.iter_mut().zip(&u[j * n..j * n + n]) {
+                    for (r, &uji) in rhs.iter_mut().zip(&done[j * n..j * n + n]) {
                         *r += hc * uji;
                     }
                 }
@@ -1075,7 +1078,6 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 Some(p) => sparse::solve(&p, lu, rhs),
                 None => lu_solve(self.dim, lu, piv, rhs),
             }
-            u[s * n..s * n + n].copy_from_slice(rhs);
         }
         ynew.copy_from_slice(y);
         tmp.fill(0.0);
