@@ -75,14 +75,23 @@ impl Dim for Runtime {
 /// A Jacobian buffer the core can read as a dense row-major n·n slice.
 /// The system writes it in its own shape (`[[f64; N]; N]` for a
 /// `System<N>`, a flat slice for a `DynSystem`).
+///
+/// With a sparse plan the same buffer holds J's values instead, in the
+/// plan's entry order in its first `entries.len()` slots (`sparse` module).
 pub(crate) trait Flat {
     /// The n·n entries, row-major.
     fn flat(&self) -> &[f64];
+    /// The same, mutable.
+    fn flat_mut(&mut self) -> &mut [f64];
 }
 
 impl Flat for [f64] {
     #[inline(always)]
     fn flat(&self) -> &[f64] {
+        self
+    }
+    #[inline(always)]
+    fn flat_mut(&mut self) -> &mut [f64] {
         self
     }
 }
@@ -91,6 +100,10 @@ impl<const N: usize> Flat for [[f64; N]; N] {
     #[inline(always)]
     fn flat(&self) -> &[f64] {
         self.as_flattened()
+    }
+    #[inline(always)]
+    fn flat_mut(&mut self) -> &mut [f64] {
+        self.as_flattened_mut()
     }
 }
 
@@ -105,8 +118,20 @@ pub(crate) trait Problem {
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]);
     /// ∂f/∂x.
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut Self::Jac);
+    /// ∂f/∂x's values in the plan's entry order; `false` if the system
+    /// has no such function.
+    fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool;
     /// ∂f/∂t.
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]);
+    /// f, J's values and ∂f/∂t at once; `false` if the system cannot.
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool;
     /// The first breakpoint strictly after t.
     fn next_breakpoint(&self, t: f64) -> Option<f64>;
     /// The sparse LU plan, if any.
@@ -128,8 +153,23 @@ impl<S: DynSystem + ?Sized> Problem for S {
         DynSystem::jacobian(self, t, x, jac)
     }
     #[inline]
+    fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool {
+        DynSystem::jacobian_values(self, t, x, values)
+    }
+    #[inline]
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
         DynSystem::dfdt(self, t, x, ft)
+    }
+    #[inline]
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool {
+        DynSystem::rhs_jacobian_dfdt(self, t, x, dx, values, ft)
     }
     #[inline]
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
@@ -299,27 +339,36 @@ enum Fail {
 fn fits(p: &LuPlan<'_>, n: usize) -> bool {
     p.n == n
         && p.slots <= n * n
+        && p.entries.len() <= n * n
         && p.diag.len() == n
         && p.order.len() == n
         && p.lower_start.len() == n + 1
         && p.upper_start.len() == n + 1
 }
 
-/// The dense pivoted LU of 1/(hγ)·I − J (`fac` = 1/(hγ)) into `lu`.
+/// The dense pivoted LU of 1/(hγ)·I − J (`fac` = 1/(hγ)) into `lu`: `jac`
+/// is the dense Jacobian, or with a `plan` its values (then the matrix is
+/// formed from them, bit for bit the one the dense Jacobian gives).
 #[inline]
 fn dense_factor<D: Dim>(
     dim: D,
+    plan: Option<&LuPlan<'_>>,
     jac: &[f64],
     fac: f64,
     lu: &mut [f64],
     piv: &mut [usize],
 ) -> Result<(), Fail> {
     let n = dim.n();
-    for (l, &j) in lu.iter_mut().zip(jac) {
-        *l = -j;
-    }
-    for i in 0..n {
-        lu[i * n + i] += fac;
+    match plan {
+        Some(p) => sparse::iteration_matrix(p, jac, fac, lu),
+        None => {
+            for (l, &j) in lu.iter_mut().zip(jac) {
+                *l = -j;
+            }
+            for i in 0..n {
+                lu[i * n + i] += fac;
+            }
+        }
     }
     lu_factor(dim, lu, piv).map_err(Fail::Singular)
 }
@@ -850,7 +899,10 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         Ok(())
     }
 
-    /// f, J and ∂f/∂t at the start of a step (f reused when still valid).
+    /// f, J and ∂f/∂t at the start of a step (f reused when still valid):
+    /// with a sparse plan and no valid f, in one fused evaluation if the
+    /// system has it (`System::rhs_jacobian_dfdt`), else one by one. The
+    /// checks and their order (f, then J, then ∂f/∂t) are the same either way.
     #[inline]
     fn eval_start<S: Problem<Jac = W::Jac>>(
         &mut self,
@@ -861,8 +913,16 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         let n = self.dim.n();
         let x = &x[..n];
         let w = &mut self.w.parts();
+        let plan = sys.lu_plan().filter(|p| fits(p, n));
+        let fused = !self.f0_valid
+            && plan.as_ref().is_some_and(|p| {
+                let values = &mut w.jac.flat_mut()[..p.entries.len()];
+                sys.rhs_jacobian_dfdt(t, x, &mut w.f0[..n], values, &mut w.ft[..n])
+            });
         if !self.f0_valid {
-            sys.rhs(t, x, &mut w.f0[..n]);
+            if !fused {
+                sys.rhs(t, x, &mut w.f0[..n]);
+            }
             self.stats.f_evals += 1;
         }
         self.f0_valid = false;
@@ -873,19 +933,27 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 quantity: Quantity::Derivative,
             });
         }
-        sys.jacobian(t, x, w.jac);
-        self.stats.jac_evals += 1;
-        let jac = &w.jac.flat()[..n * n];
-        // With a plan only its pattern can be non-zero (`System::lu_plan`),
-        // so only its entries are checked: 120 of 841 for the paper's model.
-        let bad = match sys.lu_plan().filter(|p| fits(p, n)) {
-            Some(p) => p
-                .entries
-                .iter()
-                .find(|&&(d, _)| jac.get(d as usize).is_some_and(|&v| !is_finite(v)))
-                .map(|&(d, _)| d as usize / n),
-            None => (0..n).position(|i| first_non_finite(&jac[i * n..i * n + n]).is_some()),
+        // With a plan only its pattern can be non-zero (`System::lu_plan`):
+        // the buffer gets J's values in the plan's order, written so by the
+        // system or gathered from its dense Jacobian, and only they are
+        // checked (120 of 841 for the paper's model).
+        let bad = match plan {
+            Some(p) => {
+                let nnz = p.entries.len();
+                if !fused && !sys.jacobian_values(t, x, &mut w.jac.flat_mut()[..nnz]) {
+                    sys.jacobian(t, x, w.jac);
+                    sparse::gather_in_place(&p, &mut w.jac.flat_mut()[..n * n]);
+                }
+                let values = &w.jac.flat()[..nnz];
+                first_non_finite(values).map(|k| p.entries[k].0 as usize / n)
+            }
+            None => {
+                sys.jacobian(t, x, w.jac);
+                let jac = &w.jac.flat()[..n * n];
+                (0..n).position(|i| first_non_finite(&jac[i * n..i * n + n]).is_some())
+            }
         };
+        self.stats.jac_evals += 1;
         if let Some(index) = bad {
             return Err(Error::NonFinite {
                 t,
@@ -893,7 +961,9 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 quantity: Quantity::Jacobian,
             });
         }
-        sys.dfdt(t, x, &mut w.ft[..n]);
+        if !fused {
+            sys.dfdt(t, x, &mut w.ft[..n]);
+        }
         if let Some(index) = first_non_finite(&w.ft[..n]) {
             return Err(Error::NonFinite {
                 t,
@@ -924,7 +994,6 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         let f0 = &w.f0[..n];
         let ft = &w.ft[..n];
         let tmp = &mut w.tmp[..n];
-        let rhs = &mut w.rhs[..n];
         let ynew = &mut w.ynew[..n];
         let u = &mut w.u[..MAX_STAGES * n];
         let (rtol, atol) = (&self.set.rtol[..n], &self.set.atol[..n]);
@@ -933,8 +1002,13 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         // The sparse plan when the system has one that fits (an O(1) check:
         // a plan from the planner or the compiler is consistent), else, or
         // when a static pivot is rejected, the dense pivoted LU.
-        let plan = sys.lu_plan().filter(|p| fits(p, n));
-        let mut plan = match plan {
+        let planned = sys.lu_plan().filter(|p| fits(p, n));
+        // With a plan `jac` holds J's values (`eval_start`).
+        let jac = match &planned {
+            Some(p) => &jac[..p.entries.len()],
+            None => jac,
+        };
+        let mut plan = match planned {
             Some(p) => match sparse::factor(&p, jac, fac, lu) {
                 Ok(()) => Some(p),
                 Err(_) => {
@@ -945,10 +1019,14 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
             None => None,
         };
         if plan.is_none() {
-            dense_factor(self.dim, jac, fac, lu, piv)?;
+            dense_factor(self.dim, planned.as_ref(), jac, fac, lu, piv)?;
         }
         self.stats.lu_decomps += 1;
         for s in 0..ST {
+            // Stage s is built and solved in place in u[s] (no copy of a
+            // right-hand side per stage); the earlier stages are `done`.
+            let (done, rest) = u.split_at_mut(s * n);
+            let rhs = &mut rest[..n];
             if s == 0 {
                 rhs.copy_from_slice(f0);
             } else {
@@ -956,7 +1034,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 for j in 0..s {
                     let a = tab.a[s][j];
                     if a != 0.0 {
-                        for (ti, &uji) in tmp.iter_mut().zip(&u[j * n..j * n + n]) {
+                        for (ti, &uji) in tmp.iter_mut().zip(&done[j * n..j * n + n]) {
                             *ti += a * uji;
                         }
                     }
@@ -977,7 +1055,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 let c = tab.c[s][j];
                 if c != 0.0 {
                     let hc = c / h;
-                    for (r, &uji) in rhs.iter_mut().zip(&u[j * n..j * n + n]) {
+                    for (r, &uji) in rhs.iter_mut().zip(&done[j * n..j * n + n]) {
                         *r += hc * uji;
                     }
                 }
@@ -992,7 +1070,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                     if omega.is_nan() || omega > sparse::MAX_BACKWARD_ERROR {
                         self.stats.sparse_fallbacks += 1;
                         plan = None;
-                        dense_factor(self.dim, jac, fac, lu, piv)?;
+                        dense_factor(self.dim, Some(&p), jac, fac, lu, piv)?;
                         rhs.copy_from_slice(tmp);
                         lu_solve(self.dim, lu, piv, rhs);
                     }
@@ -1000,7 +1078,6 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 Some(p) => sparse::solve(&p, lu, rhs),
                 None => lu_solve(self.dim, lu, piv, rhs),
             }
-            u[s * n..s * n + n].copy_from_slice(rhs);
         }
         ynew.copy_from_slice(y);
         tmp.fill(0.0);

@@ -15,6 +15,22 @@ pub trait System<const N: usize> {
     /// `jac[i][j] = ∂f_i/∂x_j`. Every entry must be written (zeros included).
     fn jacobian(&self, t: f64, x: &[f64; N], jac: &mut [[f64; N]; N]);
 
+    /// Writes only the Jacobian's structural non-zeros: `values[k]` =
+    /// ∂f_i/∂x_j for the k-th entry (i·N + j) of [`lu_plan`](Self::lu_plan)'s
+    /// `entries` (row-major). Returns whether it did; the default does not
+    /// (`false`, `values` untouched), and the integrator then calls
+    /// [`jacobian`](Self::jacobian) and picks the values out of the dense
+    /// matrix.
+    ///
+    /// Why: with a sparse plan the integrator needs only these values, and
+    /// a dense Jacobian costs zeroing all N² entries to write a few (the
+    /// paper's model: 841 for 120). Generated models write them directly.
+    /// `values` is exactly `entries.len()` long when the integrator calls.
+    fn jacobian_values(&self, t: f64, x: &[f64; N], values: &mut [f64]) -> bool {
+        let _ = (t, x, values);
+        false
+    }
+
     /// Writes the explicit time derivative ∂f/∂t into `ft`.
     ///
     /// Rosenbrock methods need it for non-autonomous systems (pressure ramps);
@@ -22,6 +38,28 @@ pub trait System<const N: usize> {
     fn dfdt(&self, t: f64, x: &[f64; N], ft: &mut [f64; N]) {
         let _ = (t, x);
         *ft = [0.0; N];
+    }
+
+    /// f(t, x) into `dx`, the Jacobian's values (as
+    /// [`jacobian_values`](Self::jacobian_values)) into `values` and ∂f/∂t
+    /// into `ft`, in one evaluation; returns whether it did. The default
+    /// does not (`false`, nothing written), and the integrator calls the
+    /// three functions instead.
+    ///
+    /// Why: a Rosenbrock step needs all three at the same point, and they
+    /// share most of their subexpressions (the friction laws, the clamp
+    /// forces); generated models compute them once for all three. The
+    /// results must be those of the separate functions, bit for bit.
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64; N],
+        dx: &mut [f64; N],
+        values: &mut [f64],
+        ft: &mut [f64; N],
+    ) -> bool {
+        let _ = (t, x, dx, values, ft);
+        false
     }
 
     /// Times in the future at which f has a kink (for example a corner of a
@@ -72,11 +110,34 @@ pub trait DynSystem {
     /// included).
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]);
 
+    /// Writes only the Jacobian's values at the plan's entries, if the
+    /// system can (see [`System::jacobian_values`]); the default cannot and
+    /// returns `false`.
+    fn jacobian_values(&self, t: f64, x: &[f64], values: &mut [f64]) -> bool {
+        let _ = (t, x, values);
+        false
+    }
+
     /// Writes the explicit time derivative ∂f/∂t into `ft`; the default is
     /// an autonomous system, ∂f/∂t = 0.
     fn dfdt(&self, t: f64, x: &[f64], ft: &mut [f64]) {
         let _ = (t, x);
         ft.fill(0.0);
+    }
+
+    /// f, the Jacobian's values and ∂f/∂t in one evaluation, if the system
+    /// can (see [`System::rhs_jacobian_dfdt`]); the default cannot and
+    /// returns `false`.
+    fn rhs_jacobian_dfdt(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        values: &mut [f64],
+        ft: &mut [f64],
+    ) -> bool {
+        let _ = (t, x, dx, values, ft);
+        false
     }
 
     /// The first time strictly after `t` at which f has a kink, if any
