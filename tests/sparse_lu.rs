@@ -589,6 +589,9 @@ fn check_fused<S: System<N> + Model, const N: usize>(
         // Through the integrator (the System side, inputs from the ramp).
         let x: [f64; N] = x.try_into().expect("N states");
         let opts = Options::new(Method::Rodas4).with_tol(1e-6, 1e-6);
+        // One closure type for the three step variants; a type alias cannot
+        // name the function's const generic N.
+        #[allow(clippy::type_complexity)]
         let run = |sys: &dyn Fn(
             &mut Integrator<N>,
             &mut [f64; N],

@@ -983,7 +983,7 @@ fn a_negation_shares_the_temporary_of_its_node() {
     let direct_e = xs[1] * xs[2] * sin;
     let expected = [
         direct_e,
-        -1.0 * xs[1] * xs[2] * sin,
+        -xs[1] * xs[2] * sin,
         xs[3] - direct_e,
         -2.5 * xs[1] * xs[2] * sin,
         2.5 * xs[1] * xs[2] * sin,

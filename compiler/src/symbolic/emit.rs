@@ -465,7 +465,7 @@ impl<'a> Emitter<'a> {
             match coef {
                 None => return self.reciprocal(&p.den),
                 // −1/J: the sign flip the interpreter performs too.
-                Some(c) if c == -1.0 => {
+                Some(-1.0) => {
                     let r = wrap(self.reciprocal(&p.den), Prec::Unary);
                     return (quote! { -#r }, Prec::Unary);
                 }
