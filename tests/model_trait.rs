@@ -584,3 +584,56 @@ fn the_interpreted_model_is_an_owned_value() {
     assert_eq!(original.param(j), d.params[j.index()].default);
     assert_eq!(copy.param(j), 1.0);
 }
+
+/// `jacobian_row` of the interpreted model (its one-row tapes) is the
+/// whole Jacobian's row bit for bit, for every row, at random points and
+/// after a parameter change (which must reach the row tapes too); the
+/// generated models decline (`false`), so callers take the row from the
+/// whole Jacobian there.
+#[test]
+fn interpreted_jacobian_rows_are_the_jacobians_rows_bit_for_bit() {
+    fn check(model: &mut impl Model, points: usize) {
+        let d = model.description();
+        let n = d.n();
+        let j = d.members[1].inertia;
+        let mut rng = Rng::new(0x0000_0EE0_0123);
+        let pts: Vec<_> = (0..points).map(|_| random_point(&mut rng, &d)).collect();
+        drop(d);
+        for round in 0..2 {
+            if round == 1 {
+                let p = model.param(j);
+                model.set_param(j, 1.7 * p);
+            }
+            for (x, u, du) in &pts {
+                let mut jac = vec![f64::NAN; n * n];
+                model.jacobian(0.4, x, u, du, &mut jac);
+                for i in 0..n {
+                    let mut row = vec![f64::NAN; n];
+                    assert!(model.jacobian_row(0.4, x, u, du, i, &mut row));
+                    let want: Vec<u64> = jac[i * n..(i + 1) * n]
+                        .iter()
+                        .map(|v| v.to_bits())
+                        .collect();
+                    let got: Vec<u64> = row.iter().map(|v| v.to_bits()).collect();
+                    assert_eq!(got, want, "row {i} (round {round})");
+                }
+            }
+        }
+        let mut row = vec![0.0; n];
+        assert!(!model.jacobian_row(0.0, &pts[0].0, &pts[0].1, &pts[0].2, n, &mut row));
+    }
+    for (source, audit) in [
+        (orrery::models::NINE_SPEED_SOURCE, false),
+        (orrery::models::NINE_SPEED_SOURCE, true),
+        (orrery::models::SIMPSON_SOURCE, false),
+    ] {
+        let compiled = compile_str(source).expect("compiles");
+        let compiled = if audit { compiled.audited() } else { compiled };
+        check(&mut compiled.model(), 20);
+    }
+    let g = nine_speed::NineSpeed::new([0.0; nine_speed::M]);
+    let d = g.description();
+    let (x, u, du) = random_point(&mut Rng::new(3), &d);
+    let mut row = vec![0.0; d.n()];
+    assert!(!g.jacobian_row(0.0, &x, &u, &du, 0, &mut row));
+}

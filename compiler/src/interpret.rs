@@ -92,6 +92,10 @@ pub struct InterpretedModel {
     pattern: Vec<(usize, usize)>,
     rhs: Function,
     jacobian: Function,
+    /// One tape per row of the Jacobian (its pattern entries only) and the
+    /// columns of those entries, for [`Model::jacobian_row`]. Built with the
+    /// others, so evaluation still never allocates.
+    rows: Vec<(Vec<usize>, Function)>,
     dfdt: Function,
     outputs: Function,
 }
@@ -113,7 +117,17 @@ impl InterpretedModel {
         let locals: Vec<Expr> = eq.locals.iter().map(|l| l.expr).collect();
         let jac_roots: Vec<Expr> = ex.jacobian.iter().map(|&(_, _, e)| e).collect();
         let function = |tape: Tape| Function::new(tape, &params);
+        // The pattern is row-major, so each row's entries are contiguous.
+        let rows = (0..n)
+            .map(|i| {
+                let entries: Vec<_> = ex.jacobian.iter().filter(|e| e.0 == i).collect();
+                let cols = entries.iter().map(|e| e.1).collect();
+                let roots: Vec<Expr> = entries.iter().map(|e| e.2).collect();
+                (cols, function(g.tape_in(layout, &[], &roots)))
+            })
+            .collect();
         InterpretedModel {
+            rows,
             description: c.description(),
             pattern: ex.jacobian.iter().map(|&(i, j, _)| (i, j)).collect(),
             rhs: function(g.tape_in(layout, &locals, &eq.derivatives)),
@@ -166,6 +180,9 @@ impl Model for InterpretedModel {
             ] {
                 f.set_param(i, value);
             }
+            for (_, f) in &mut self.rows {
+                f.set_param(i, value);
+            }
         }
     }
 
@@ -187,6 +204,30 @@ impl Model for InterpretedModel {
                 jac[i * n + j] = r[tape.root_register(k)];
             }
         });
+    }
+
+    /// The row's own tape; its entries are the same DAG nodes as the whole
+    /// Jacobian's, evaluated with the same decisions, so the same bits.
+    fn jacobian_row(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        du: &[f64],
+        i: usize,
+        row: &mut [f64],
+    ) -> bool {
+        check_len("row", row.len(), x.len());
+        let Some((cols, f)) = self.rows.get(i) else {
+            return false;
+        };
+        f.eval(t, x, u, du, |tape, r| {
+            row.fill(0.0);
+            for (k, &j) in cols.iter().enumerate() {
+                row[j] = r[tape.root_register(k)];
+            }
+        });
+        true
     }
 
     /// The Jacobian tape's roots are the pattern's entries in order.

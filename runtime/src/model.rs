@@ -659,6 +659,30 @@ pub trait Model {
         false
     }
 
+    /// Row `i` of ∂f/∂x, dense (`row` exactly N long, every entry
+    /// written), bit for bit that row of [`jacobian`](Self::jacobian).
+    /// Returns whether it wrote it; the default does not (`false`), and the
+    /// caller takes the row out of the whole Jacobian.
+    ///
+    /// Why: a consumer that needs one row at many points (the simulator's
+    /// jerk column, d(ẋ_v)/dt = ∂f_v/∂x·ẋ + ∂f_v/∂t, at every sample) should
+    /// not pay for all N rows where a model can evaluate one alone — an
+    /// interpreted model's Jacobian tape costs several times the generated
+    /// Jacobian, a one-row tape a small part of it.
+    #[allow(clippy::too_many_arguments)]
+    fn jacobian_row(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        du: &[f64],
+        i: usize,
+        row: &mut [f64],
+    ) -> bool {
+        let _ = (t, x, u, du, i, row);
+        false
+    }
+
     /// ∂f/∂t = Σ_k ∂f/∂u_k · du_k/dt.
     fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]);
 

@@ -924,9 +924,15 @@ impl<M: Model> Recorder<'_, M> {
         let n = x.len();
         let v = self.motion_state;
         self.model.rhs(t, x, &self.u, &self.du, &mut self.dx);
-        self.model.jacobian(t, x, &self.u, &self.du, &mut self.jac);
+        // One row where the model can (an interpreted model: a small tape),
+        // else the whole Jacobian; the row's bits are the same either way.
+        let row = &mut self.jac[..n];
+        if !self.model.jacobian_row(t, x, &self.u, &self.du, v, row) {
+            self.model.jacobian(t, x, &self.u, &self.du, &mut self.jac);
+            self.jac.copy_within(v * n..(v + 1) * n, 0);
+        }
         self.model.dfdt(t, x, &self.u, &self.du, &mut self.ft);
-        let row = &self.jac[v * n..(v + 1) * n];
+        let row = &self.jac[..n];
         let jerk = row.iter().zip(&self.dx).map(|(a, b)| a * b).sum::<f64>() + self.ft[v];
         (self.dx[v], jerk)
     }
