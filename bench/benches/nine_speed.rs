@@ -717,19 +717,24 @@ fn generated_nine_speed() -> &'static str {
     })
 }
 
-/// The number of calls of `math::<name>(` in the body of `fn <func>(` of
-/// the generated `NineSpeed`.
+/// The number of calls of `math::<name>(` (or of divisions, `name` = "/")
+/// in the body of the generated `NineSpeed`'s `fn <func>_at(`, the one body
+/// its `System` and `Model` impls both call: `rhs_at`, and for the
+/// Jacobian `jacobian_values_at` (what the integrator evaluates; `jacobian_at`
+/// only scatters those values into a dense matrix).
 fn calls_in_generated(func: &str, name: &str) -> usize {
     let src = generated_nine_speed();
-    let Some(imp) = src.find("System<N> for NineSpeed<U>") else {
+    let func = if func == "jacobian" {
+        "jacobian_values"
+    } else {
+        func
+    };
+    // The base model's module comes first in the file, its audit variant after.
+    let Some(a) = src.find(&format!("fn {func}_at(")) else {
         return 0;
     };
-    let body = &src[imp..];
-    let Some(a) = body.find(&format!("fn {func}(")) else {
-        return 0;
-    };
-    let body = &body[a + 1..];
-    let end = body.find("\n        fn ").unwrap_or(body.len());
+    let body = &src[a..];
+    let end = body.find("\n    }\n").unwrap_or(body.len());
     let body = &body[..end];
     if name == "/" {
         body.matches(" / ").count()
@@ -748,9 +753,18 @@ fn report(fx: &Fixture, since: SystemTime) {
     );
     println!("| what | median | target | measured / target |");
     println!("|---|---|---|---|");
-    let rows: [(&str, &str, Option<f64>); 13] = [
+    let rows: [(&str, &str, Option<f64>); 14] = [
         ("rhs", "rhs (generated)", Some(150.0)),
-        ("jacobian", "jacobian (generated, analytic)", Some(500.0)),
+        (
+            "jacobian",
+            "jacobian (generated, analytic, dense N × N)",
+            Some(500.0),
+        ),
+        (
+            "jacobian_values",
+            "jacobian_values (the 120 non-zeros only: what the integrator calls)",
+            None,
+        ),
         (
             "jacobian_fd_forward",
             "jacobian by forward differences (N + 1 rhs)",
@@ -854,20 +868,18 @@ fn report(fx: &Fixture, since: SystemTime) {
         );
     }
     let zero = median_ns("primitives", "zero_jacobian", since);
-    if let Some(z) = zero {
-        est_jac += z;
-    }
     println!(
-        "| zeroing the 29 × 29 Jacobian | {} | | | 1 |",
+        "| zeroing the 29 × 29 Jacobian (dense `jacobian` only) | {} | | | 0 |",
         fmt_ns(zero)
     );
     println!(
-        "\nSum of these costs: rhs {} (measured {}), jacobian {} (measured {}); the rest is \
-         the arithmetic between them, which overlaps with the calls.",
+        "\nCalls counted in `rhs_at` and `jacobian_values_at` of the generated source. Sum of \
+         these costs: rhs {} (measured {}), jacobian_values {} (measured {}); the rest is the \
+         arithmetic between them, which overlaps with the calls.",
         fmt_ns(Some(est_rhs)),
         fmt_ns(m("rhs")),
         fmt_ns(Some(est_jac)),
-        fmt_ns(j)
+        fmt_ns(m("jacobian_values"))
     );
 
     // Whole launches.
