@@ -11,7 +11,7 @@
 //!
 //! `cargo bench -p orrery-bench --features cvodes --bench cvodes`
 //! (`cargo bench-cvodes`); `… -- --test` runs every configuration once (no
-//! timing, no tables). Results: `bench/CVODES.md`.
+//! timing, no tables). Results: BENCHMARKS.md, "orrery against CVODES".
 #![allow(clippy::needless_range_loop, missing_docs)]
 
 #[allow(unsafe_code)]
