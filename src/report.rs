@@ -18,6 +18,13 @@ use serde::ser::{SerializeMap, Serializer};
 #[derive(Clone, Debug, PartialEq)]
 pub struct OrderedMap<V>(pub Vec<(String, V)>);
 
+impl<V> OrderedMap<V> {
+    /// Whether the map has no entries.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
 impl<V: Serialize> Serialize for OrderedMap<V> {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         let mut map = serializer.serialize_map(Some(self.0.len()))?;
@@ -99,6 +106,10 @@ pub struct GearStatics {
     pub elements: OrderedMap<f64>,
     /// Torques each gear set exerts on its members.
     pub gearsets: OrderedMap<SetTorques>,
+    /// Torque the housing exerts on every fixed member (empty when the
+    /// model has none, so such models print as before).
+    #[serde(skip_serializing_if = "OrderedMap::is_empty")]
+    pub fixed: OrderedMap<f64>,
     /// Load torque at the output (the ratio, without losses).
     pub output: Option<f64>,
     /// Why there is no equilibrium, when there is none.
@@ -150,6 +161,12 @@ fn gear_statics(topo: &Topology, name: &str, engaged: &[usize]) -> GearStatics {
             "no unique static equilibrium (input or output held)".to_string()
         }
     });
+    let fixed = st.as_ref().map_or_else(Vec::new, |st| {
+        st.fixed_torques
+            .iter()
+            .map(|&(m, t)| (topo.members[m].name.clone(), t))
+            .collect()
+    });
     let (elements, gearsets, output) = match &st {
         Some(st) => (
             st.shift_torques
@@ -180,6 +197,7 @@ fn gear_statics(topo: &Topology, name: &str, engaged: &[usize]) -> GearStatics {
         idle: element_names(topo, &kin.idle),
         elements: OrderedMap(elements),
         gearsets: OrderedMap(gearsets),
+        fixed: OrderedMap(fixed),
         output,
         note,
     }

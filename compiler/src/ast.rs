@@ -58,9 +58,13 @@ pub enum MemberRole {
     Output,
     /// Any other member.
     Internal,
+    /// `fixed member name;`: held to the housing in every gear (a Lepelletier
+    /// box's front sun). It is ground for the analyses; in the equations its
+    /// speed is the constant 0 and the housing's torque on it is an output.
+    Fixed,
 }
 
-/// `[input|output] member name { inertia: J }`: a rigid rotating body made of
+/// `[input|output] member name { inertia: J }` or `fixed member name;`: a rigid rotating body made of
 /// gear-set elements joined together; one balance J·ω̇ = ΣT (system (2)).
 #[derive(Clone, Debug)]
 pub struct Member {
@@ -70,8 +74,8 @@ pub struct Member {
     pub name: Ident,
     /// Input, output or internal.
     pub role: MemberRole,
-    /// Moment of inertia, kg·m².
-    pub inertia: Number,
+    /// Moment of inertia, kg·m² (`None` for a fixed member, which has none).
+    pub inertia: Option<Number>,
 }
 
 /// Which Willis relation a gear set obeys.

@@ -389,15 +389,32 @@ impl<'a> Checker<'a> {
         })
     }
 
+    /// Whether member `m` (an index into the declaration's members) is a
+    /// `fixed member`.
+    fn is_fixed(&self, m: usize) -> bool {
+        self.model
+            .members
+            .get(m)
+            .is_some_and(|member| member.role == ast::MemberRole::Fixed)
+    }
+
     fn check_members(&mut self) -> Vec<MemberData> {
         let mut out = Vec::new();
         for member in &self.model.members {
             let name = ident_name(&member.name);
-            self.positive(member.inertia, format_args!("inertia of member `{name}`"));
+            // A fixed member never turns: as infinite inertia it drops out of
+            // the damping and σ1 defaults below (n²/J → 0, min(J, ∞) = J).
+            let inertia = match member.inertia {
+                Some(j) => {
+                    self.positive(j, format_args!("inertia of member `{name}`"));
+                    j.value
+                }
+                None => f64::INFINITY,
+            };
             out.push(MemberData {
                 name,
                 role: member.role,
-                inertia: member.inertia.value,
+                inertia,
                 docs: member.docs.clone(),
                 span: member.name.span(),
             });
@@ -444,7 +461,7 @@ impl<'a> Checker<'a> {
                     ),
                 },
                 ast::MemberRole::Output => outputs.push(i),
-                ast::MemberRole::Internal => {}
+                ast::MemberRole::Internal | ast::MemberRole::Fixed => {}
             }
         }
         if input.is_none() {
@@ -632,6 +649,28 @@ impl<'a> Checker<'a> {
             }
             ast::ShiftKind::Brake { on } => self.resolve(on, NameKind::Member).map(|t| (None, t)),
         };
+        let ends = match (&s.kind, ends) {
+            (ast::ShiftKind::Brake { on }, Some((_, t))) if self.is_fixed(t) => {
+                self.error(
+                    on.span(),
+                    format!(
+                        "brake `{name}` acts on fixed member `{}`, which the housing already holds",
+                        ident_name(on)
+                    ),
+                );
+                None
+            }
+            (ast::ShiftKind::Clutch { from, .. }, Some((Some(f), t)))
+                if self.is_fixed(f) && self.is_fixed(t) =>
+            {
+                self.error(
+                    from.span(),
+                    format!("clutch `{name}` joins two fixed members: it can never slip"),
+                );
+                None
+            }
+            (_, ends) => ends,
+        };
         let friction = self.resolve(&s.friction, NameKind::Friction);
         let what = |key: &str| format!("{key} of {noun} `{name}`");
         let plates_ok = self.positive_integer(s.plates, what("plates"));
@@ -751,6 +790,15 @@ impl<'a> Checker<'a> {
     fn check_load(&mut self, l: &ast::Load) -> Option<LoadData> {
         let name = ident_name(&l.name);
         let member = self.resolve(&l.member, NameKind::Member);
+        if member.is_some_and(|m| self.is_fixed(m)) {
+            self.error(
+                l.member.span(),
+                format!(
+                    "load `{name}` acts on fixed member `{}`, which never turns",
+                    ident_name(&l.member)
+                ),
+            );
+        }
         self.non_negative(
             l.viscous,
             format_args!("viscous coefficient of load `{name}`"),
@@ -794,6 +842,15 @@ impl<'a> Checker<'a> {
         for s in &m.shafts {
             let name = ident_name(&s.name);
             let from = self.resolve(&s.from, NameKind::Member);
+            if from.is_some_and(|m| self.is_fixed(m)) {
+                self.error(
+                    s.from.span(),
+                    format!(
+                        "shaft `{name}` starts at fixed member `{}`, which never turns",
+                        ident_name(&s.from)
+                    ),
+                );
+            }
             let to = self.resolve(&s.to, NameKind::Wheel);
             if let Some(wheel) = to {
                 if let Some(first) = driven_by.get(&wheel) {

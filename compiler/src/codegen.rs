@@ -771,6 +771,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
                 MemberRole::Input => "Input",
                 MemberRole::Output => "Output",
                 MemberRole::Inner => "Inner",
+                MemberRole::Fixed => "Fixed",
             }
         );
         let (speed, inertia) = (state_id(m.speed), param_id(m.inertia));

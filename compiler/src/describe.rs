@@ -194,6 +194,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
                 ast::MemberRole::Input => MemberRole::Input,
                 ast::MemberRole::Output => MemberRole::Output,
                 ast::MemberRole::Internal => MemberRole::Inner,
+                ast::MemberRole::Fixed => MemberRole::Fixed,
             },
             speed: st(mh.speed),
             inertia: par(mh.inertia),

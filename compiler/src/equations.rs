@@ -20,6 +20,7 @@
 //! and they are the model's named outputs (every torque, power, slip, friction
 //! coefficient and clamp force, computed in situ).
 
+use crate::ast::MemberRole;
 use crate::symbolic::{Expr, ExprGraph, Symbol, Table};
 use crate::topology::{MemberId, Topology};
 
@@ -79,6 +80,8 @@ pub enum Section {
     LoadSide,
     /// Element powers.
     Powers,
+    /// Fixed members: the torque the housing exerts on each.
+    Fixed,
     /// Energy-audit power channels.
     Audit,
 }
@@ -117,6 +120,9 @@ pub struct MemberBalance {
     /// The signed torque terms in the paper's order (engine, gear-set ports
     /// in set order, shift elements in declaration order, loads, shafts).
     pub terms: Vec<BalanceTerm>,
+    /// For a fixed member, the local holding the housing's torque on it,
+    /// −ΣT (its speed is the constant 0, so ω̇ = 0 replaces the balance).
+    pub fixed: Option<usize>,
 }
 
 /// The derived ODE system of a model.
@@ -191,6 +197,8 @@ pub struct MemberHandles {
     pub speed: usize,
     /// Parameter index of J.
     pub inertia: usize,
+    /// For a fixed member, the local index of the housing's torque on it.
+    pub fixed: Option<usize>,
 }
 
 /// A gear set's state, parameters and outputs.
@@ -443,25 +451,52 @@ pub fn derive(topo: &Topology) -> Equations {
 }
 
 /// Member speeds (the first states, in system (2) order) and inertias.
+///
+/// A fixed member keeps its state and parameter so that every table indexed
+/// by member (states, `Description::members`, the analyses) stays aligned, but
+/// the equations read its speed as the constant 0: its state's derivative is 0
+/// and nothing depends on it, so it is ground whatever its initial value, and
+/// its inertia (a placeholder of 1 kg·m²) enters no equation.
 fn members(b: &mut Builder, topo: &Topology) {
     for m in &topo.members {
+        let fixed = m.role == MemberRole::Fixed;
         let (speed, w) = b.state(
             format!("omega_{}", m.name),
             format!("ω_{}", m.name),
             StateKind::MemberSpeed,
             "rad/s",
-            format!("angular speed of member `{}`", m.name),
+            if fixed {
+                format!("angular speed of fixed member `{}` (always 0)", m.name)
+            } else {
+                format!("angular speed of member `{}`", m.name)
+            },
         );
-        b.omega.push(w);
-        let j = b.param(
-            format!("J_{}", m.name),
-            m.inertia,
-            "kg·m²",
-            format!("inertia of member `{}`", m.name),
-        );
+        b.omega.push(if fixed { b.g.constant(0.0) } else { w });
+        let j = if fixed {
+            b.param(
+                format!("J_{}", m.name),
+                1.0,
+                "kg·m²",
+                format!(
+                    "inertia of fixed member `{}`: enters no equation (the member does not turn)",
+                    m.name
+                ),
+            )
+        } else {
+            b.param(
+                format!("J_{}", m.name),
+                m.inertia,
+                "kg·m²",
+                format!("inertia of member `{}`", m.name),
+            )
+        };
         b.inertia.push(j);
         let inertia = b.param_index(j);
-        b.h.members.push(MemberHandles { speed, inertia });
+        b.h.members.push(MemberHandles {
+            speed,
+            inertia,
+            fixed: None,
+        });
     }
 
     b.terms = vec![Vec::new(); topo.members.len()];
@@ -1141,14 +1176,35 @@ fn balances_and_powers(
             sum.push(if sign > 0.0 { t } else { b.g.neg(t) });
         }
         let total = b.g.sum(&sum);
-        let acc = b.g.div(total, b.inertia[mi]);
-        b.derivatives[mi] = Some(acc);
+        let member = &topo.members[mi];
+        let fixed = if member.role == MemberRole::Fixed {
+            // The housing supplies whatever torque keeps the member at rest.
+            let reaction = b.g.neg(total);
+            let local = b.local(
+                format!("T_fixed_{}", member.name),
+                reaction,
+                "N·m",
+                format!(
+                    "torque the housing exerts on fixed member `{}`",
+                    member.name
+                ),
+                Section::Fixed,
+            );
+            let li = b.index_of(local);
+            b.h.members[mi].fixed = Some(li);
+            b.derivatives[mi] = Some(b.g.constant(0.0));
+            Some(li)
+        } else {
+            b.derivatives[mi] = Some(b.g.div(total, b.inertia[mi]));
+            None
+        };
         balances.push(MemberBalance {
             member: mi,
             terms: member_terms
                 .iter()
                 .map(|&(sign, local)| BalanceTerm { sign, local })
                 .collect(),
+            fixed,
         });
     }
 

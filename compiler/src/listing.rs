@@ -58,7 +58,15 @@ pub fn listing(eq: &Equations) -> String {
         if rhs.is_empty() {
             rhs.push('0');
         }
-        let _ = writeln!(out, "J_{m} · ω̇_{m} = {rhs}");
+        match bal.fixed {
+            Some(reaction) => {
+                let r = &eq.locals[reaction].name;
+                let _ = writeln!(out, "ω̇_{m} = 0 (fixed: {r} = −({rhs}))");
+            }
+            None => {
+                let _ = writeln!(out, "J_{m} · ω̇_{m} = {rhs}");
+            }
+        }
     }
     let sections = [
         (Section::GearSets, "Gear sets (eq. (1))"),
@@ -68,6 +76,7 @@ pub fn listing(eq: &Equations) -> String {
         ),
         (Section::Engine, "Engine"),
         (Section::LoadSide, "Load side (shafts, wheels, vehicle)"),
+        (Section::Fixed, "Fixed members (torque of the housing)"),
         (Section::Powers, "Element powers"),
         (Section::Audit, "Energy audit"),
     ];

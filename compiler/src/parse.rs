@@ -70,6 +70,7 @@ mod kw {
     syn::custom_keyword!(input);
     syn::custom_keyword!(output);
     syn::custom_keyword!(member);
+    syn::custom_keyword!(fixed);
     syn::custom_keyword!(gearset);
     syn::custom_keyword!(friction);
     syn::custom_keyword!(brake);
@@ -216,6 +217,7 @@ const fn opt(name: &'static str, kind: Kind) -> Key {
 }
 
 const MEMBER_KEYS: &[Key] = &[req("inertia", Kind::Number)];
+const FIXED_MEMBER_KEYS: &[Key] = &[];
 const GEARSET_KEYS: &[Key] = &[
     req("sun", Kind::Name),
     req("carrier", Kind::Name),
@@ -439,7 +441,11 @@ impl ModelParser {
             return self.constant(input);
         }
         self.seen_item = true;
-        if input.peek(kw::input) || input.peek(kw::output) || input.peek(kw::member) {
+        if input.peek(kw::input)
+            || input.peek(kw::output)
+            || input.peek(kw::member)
+            || (input.peek(kw::fixed) && input.peek2(kw::member))
+        {
             self.member(input, docs, start)
         } else if input.peek(kw::gearset) {
             self.gearset(input, docs, start)
@@ -536,7 +542,7 @@ impl ModelParser {
         Ok(())
     }
 
-    /// `[input|output] member NAME { inertia }`
+    /// `[input|output] member NAME { inertia }` or `fixed member NAME;`
     fn member(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
         let role = if input.peek(kw::input) {
             input.parse::<kw::input>()?;
@@ -544,11 +550,31 @@ impl ModelParser {
         } else if input.peek(kw::output) {
             input.parse::<kw::output>()?;
             ast::MemberRole::Output
+        } else if input.peek(kw::fixed) {
+            input.parse::<kw::fixed>()?;
+            ast::MemberRole::Fixed
         } else {
             ast::MemberRole::Internal
         };
         input.parse::<kw::member>()?;
         let name = parse_name(input)?;
+        if role == ast::MemberRole::Fixed {
+            let owner = format!("fixed member `{}`", ast::ident_name(&name));
+            // A held member has no keys; a body is read only to name what in
+            // it is not allowed (`inertia` of a member that never turns).
+            if input.peek(syn::token::Brace) {
+                self.body(input, FIXED_MEMBER_KEYS, &owner, name.span(), start)?;
+            } else {
+                input.parse::<Token![;]>()?;
+            }
+            self.members.push(ast::Member {
+                docs,
+                name,
+                role,
+                inertia: None,
+            });
+            return Ok(());
+        }
         let owner = format!("member `{}`", ast::ident_name(&name));
         let (f, _) = self.body(input, MEMBER_KEYS, &owner, name.span(), start)?;
         if let Some(inertia) = f.number("inertia") {
@@ -556,7 +582,7 @@ impl ModelParser {
                 docs,
                 name,
                 role,
-                inertia,
+                inertia: Some(inertia),
             });
         }
         Ok(())
@@ -863,10 +889,14 @@ impl ModelParser {
         let key_name = key_ident.to_string();
         let Some(key) = spec.iter().find(|k| k.name == key_name) else {
             let names: Vec<&str> = spec.iter().map(|k| k.name).collect();
-            let mut message = format!(
-                "unknown key `{key_name}` in {owner} (expected {})",
-                list(&names)
-            );
+            let mut message = if names.is_empty() {
+                format!("unknown key `{key_name}` in {owner} (it takes no keys)")
+            } else {
+                format!(
+                    "unknown key `{key_name}` in {owner} (expected {})",
+                    list(&names)
+                )
+            };
             if let Some(s) = crate::check::did_you_mean(&key_name, names.iter().copied()) {
                 message.push_str(&format!("; did you mean `{s}`?"));
             }

@@ -62,7 +62,7 @@ fn nine_speed_parses_completely() {
     );
     assert_eq!(m.members[1].role, MemberRole::Internal);
     assert_eq!(m.members[7].role, MemberRole::Output);
-    assert_eq!(m.members[7].inertia.value, 0.035);
+    assert_eq!(m.members[7].inertia.unwrap().value, 0.035);
 
     assert_eq!(m.gearsets.len(), 4);
     let eg2 = &m.gearsets[1];
@@ -186,16 +186,16 @@ fn numbers_fold_with_constants_precedence_and_unary_minus() {
                member y { inertia: B - A / (1 + 1) }\n\
                member z { inertia: 0x10 }\n";
     let m = parse_ok(src);
-    assert_eq!(m.members[0].inertia.value, -1.25);
-    assert_eq!(m.members[1].inertia.value, 30.0);
-    assert_eq!(m.members[2].inertia.value, 16.0);
+    assert_eq!(m.members[0].inertia.unwrap().value, -1.25);
+    assert_eq!(m.members[1].inertia.unwrap().value, 30.0);
+    assert_eq!(m.members[2].inertia.unwrap().value, 16.0);
 }
 
 #[test]
 fn number_spans_cover_the_whole_expression() {
     let src = "model M;\nmember x { inertia: 0.5 * (1 + 2) }\n";
     let m = parse_ok(src);
-    let span = m.members[0].inertia.span;
+    let span = m.members[0].inertia.unwrap().span;
     assert_eq!(pos(span), (2, 21));
     let end = span.end();
     // 0-based exclusive end: just past the closing parenthesis.

@@ -138,6 +138,10 @@ pub enum MemberRole {
     Output,
     /// Any other member.
     Inner,
+    /// Held to the housing in every gear (`fixed member`): its speed state is
+    /// identically zero, its inertia parameter enters no equation, and the
+    /// torque the housing exerts on it is an output.
+    Fixed,
 }
 
 /// A member with its speed state and inertia parameter.

@@ -23,7 +23,7 @@ use super::plan::{self, GearTable, RPM, ShiftStep};
 use super::profile::Profile;
 use super::results::{Column, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats};
 use super::scenario::{Scenario, UpshiftRpm};
-use orrery_compiler::analysis::{kinematics, statics};
+use orrery_compiler::analysis::{constraint_rows, fixed_members, kinematics, statics};
 use orrery_compiler::topology::Topology;
 use orrery_runtime::LuPlan;
 use orrery_runtime::model::{AuditChannel, InputId, ParamId, StateKind};
@@ -479,23 +479,13 @@ fn kinematic_speeds(
     fixed: &[(usize, f64)],
 ) -> Result<Vec<f64>, Option<f64>> {
     let n = topo.members.len();
-    let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
-    for set in &topo.gearsets {
-        let mut r = vec![0.0; n];
-        for (port, c) in set.ports.iter().zip(set.discrepancy_coefficients()) {
-            r[*port] += c;
-        }
-        rows.push((r, 0.0));
-    }
-    for &e in engaged {
-        let se = &topo.shift_elements[e];
-        let mut r = vec![0.0; n];
-        r[se.to] += 1.0;
-        if let Some(from) = se.from {
-            r[from] -= 1.0;
-        }
-        rows.push((r, 0.0));
-    }
+    // The analyses' rigid rows (gear sets, the engaged elements, fixed
+    // members), so every element kind constrains the start as it does the
+    // ratios; then the speeds the scenario gives.
+    let mut rows: Vec<(Vec<f64>, f64)> = constraint_rows(topo, engaged)
+        .into_iter()
+        .map(|r| (r, 0.0))
+        .collect();
     for &(m, w) in fixed {
         let mut r = vec![0.0; n];
         r[m] = 1.0;
@@ -599,6 +589,10 @@ fn initial_state<M: Model>(
     let mut x = vec![0.0; n];
     for (mi, w) in speeds.iter().enumerate() {
         x[info.speed(mi)] = *w;
+    }
+    // The solve leaves rounding on a held member; it is at rest exactly.
+    for mi in fixed_members(topo) {
+        x[info.speed(mi)] = 0.0;
     }
     if let Some(veh) = &info.vehicle {
         let mut v = None;

@@ -11,6 +11,7 @@
 //! ω_in = 1, gives every member's speed.
 
 use super::linalg;
+use crate::ast::MemberRole;
 use crate::diagnostic::Diagnostic;
 use crate::topology::Topology;
 use nalgebra::{DMatrix, DVector};
@@ -76,11 +77,31 @@ pub(crate) fn sanitize(topo: &Topology, engaged: &[usize]) -> Vec<usize> {
     out
 }
 
-/// Constraint rows: every gear set, then the given shift elements.
-pub(crate) fn constraint_rows(topo: &Topology, elements: &[usize]) -> Vec<Vec<f64>> {
+/// The members held to the housing (`fixed member`), in declaration order.
+pub fn fixed_members(topo: &Topology) -> Vec<usize> {
+    (0..topo.members.len())
+        .filter(|&m| topo.members[m].role == MemberRole::Fixed)
+        .collect()
+}
+
+/// The constraint row of fixed member `m`: −ω_m = 0, the row of a brake that
+/// is applied in every gear. Its multiplier in the statics is the torque the
+/// housing exerts on the member.
+pub(crate) fn fixed_row(topo: &Topology, m: usize) -> Vec<f64> {
+    let mut row = vec![0.0; topo.members.len()];
+    if let Some(x) = row.get_mut(m) {
+        *x = -1.0;
+    }
+    row
+}
+
+/// Constraint rows: every gear set, then the given shift elements, then every
+/// fixed member (ground in every gear).
+pub fn constraint_rows(topo: &Topology, elements: &[usize]) -> Vec<Vec<f64>> {
     (0..topo.gearsets.len())
         .map(|g| gearset_row(topo, g))
         .chain(elements.iter().map(|&s| shift_row(topo, s)))
+        .chain(fixed_members(topo).into_iter().map(|m| fixed_row(topo, m)))
         .collect()
 }
 
@@ -153,7 +174,11 @@ pub fn kinematics(topo: &Topology, engaged: &[usize]) -> GearKinematics {
     if v_in.abs() <= linalg::BASIS_TOL {
         return kin;
     }
-    let speeds: DVector<f64> = v / v_in;
+    let mut speeds: DVector<f64> = v / v_in;
+    // The null space leaves rounding on a held member; it is ground exactly.
+    for m in fixed_members(topo) {
+        speeds[m] = 0.0;
+    }
     kin.ratio = topo
         .outputs
         .first()

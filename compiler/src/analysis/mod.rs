@@ -23,7 +23,8 @@ pub mod sizing;
 pub mod statics;
 
 pub use kinematics::{
-    GearKinematics, GearRatio, MAX_COMBINATIONS, gear_diagnostics, kinematics, ratio_table,
+    GearKinematics, GearRatio, MAX_COMBINATIONS, constraint_rows, fixed_members, gear_diagnostics,
+    kinematics, ratio_table,
 };
 pub use powerflow::{PortPower, PowerFlow, power_flow, static_port_powers};
 pub use sizing::{ElementSizing, clutch_sizing};

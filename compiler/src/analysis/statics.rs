@@ -11,11 +11,13 @@
 //! Aᵀ·μ + T_load·e_out = e_in,     μ = (λ_1 … λ_sets, T_FC …)
 //! ```
 //!
+//! A fixed member's row is a brake's, applied in every gear; its multiplier,
+//! the last entries of μ, is the torque the housing exerts on the member.
 //! Idle elements carry no torque and are left out of μ, so a gear with one
 //! degree of freedom has exactly one solution (the system is square, or
 //! over-determined and consistent).
 
-use super::kinematics::{constraint_rows, kinematics, sanitize};
+use super::kinematics::{constraint_rows, fixed_members, kinematics, sanitize};
 use super::linalg;
 use crate::topology::Topology;
 use nalgebra::{DMatrix, DVector};
@@ -35,6 +37,9 @@ pub struct Statics {
     pub output_torque: f64,
     /// Member speeds with ω_in = 1 (from the kinematics).
     pub speeds: Vec<f64>,
+    /// (fixed member index, torque the housing exerts on it per unit input
+    /// torque), in declaration order.
+    pub fixed_torques: Vec<(usize, f64)>,
 }
 
 /// Static equilibrium with the shift elements `engaged`, unit input torque on
@@ -84,7 +89,13 @@ pub fn statics(topo: &Topology, engaged: &[usize]) -> Option<Statics> {
             (e, t)
         })
         .collect();
+    let fixed_torques = fixed_members(topo)
+        .into_iter()
+        .enumerate()
+        .map(|(j, m)| (m, x[sets + carrying.len() + j]))
+        .collect();
     Some(Statics {
+        fixed_torques,
         shift_torques,
         gearset_torques,
         output_torque: x[unknowns - 1],

@@ -6,6 +6,7 @@ use super::{fmt_ratio, to_json};
 use crate::cli::CliError;
 use crate::cli::args::StaticsArgs;
 use crate::cli::{model, output};
+use orrery::compiler::ast::MemberRole;
 use orrery::compiler::topology::Topology;
 use orrery::report::{GearStatics, StaticsTable};
 
@@ -81,6 +82,13 @@ fn render(topo: &Topology, gears: &[GearStatics]) -> String {
     );
     let mut header = vec!["gear".to_string(), "ratio".to_string()];
     header.extend(topo.shift_elements.iter().map(|s| s.name.clone()));
+    let fixed: Vec<&str> = topo
+        .members
+        .iter()
+        .filter(|m| m.role == MemberRole::Fixed)
+        .map(|m| m.name.as_str())
+        .collect();
+    header.extend(fixed.iter().map(|m| format!("fixed {m}")));
     header.push("output".into());
     let rows: Vec<Vec<String>> = gears
         .iter()
@@ -98,11 +106,18 @@ fn render(topo: &Topology, gears: &[GearStatics]) -> String {
                 };
                 row.push(cell);
             }
+            for m in &fixed {
+                let t = g.fixed.0.iter().find(|(n, _)| n == m);
+                row.push(t.map_or_else(String::new, |(_, t)| num(*t)));
+            }
             row.push(g.output.map_or_else(|| "—".into(), num));
             row
         })
         .collect();
     out.push_str(&table(&header, &rows));
+    if !fixed.is_empty() {
+        out.push_str("(`fixed m`: the torque the housing exerts on fixed member m)\n");
+    }
 
     if !topo.gearsets.is_empty() {
         out.push_str("\nGear-set element torques (T_a sun, T_b carrier, T_c ring)\n\n");
