@@ -1,5 +1,5 @@
-//! The shift matrix's static analyses as records: the ratio table and the
-//! static torques of every gear.
+//! The shift matrix's static analyses as records: the ratio table, the
+//! static torques and the static efficiency of every gear.
 //!
 //! Every front end shows the same records: `orrery ratios --json` and
 //! `orrery statics --json` print them, and the Python package returns the
@@ -8,8 +8,8 @@
 //! (kinematics, statics: system (2) with J·ω̇ = 0) live in
 //! [`orrery_compiler::analysis`]; this module only names their results.
 
-use orrery_compiler::analysis::{kinematics, ratio_table, statics};
-use orrery_compiler::topology::Topology;
+use orrery_compiler::analysis::{MeshFlow, efficiency, kinematics, ratio_table, statics};
+use orrery_compiler::topology::{GearData, Topology};
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
 
@@ -138,6 +138,109 @@ impl StaticsTable {
             unit: "N·m per N·m of input torque",
             gears: gears.collect(),
         }
+    }
+}
+
+/// One gear set's part in a gear's efficiency.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SetEfficiency {
+    /// Its basic efficiency η0 (`None`: declared lossless).
+    pub eta0: Option<f64>,
+    /// `lossless`, `idle`, `sun drives` or `sun driven` (in the carrier's
+    /// frame).
+    pub flow: &'static str,
+    /// Power through its sun–ring train in the carrier's frame, per unit
+    /// input power.
+    pub through: f64,
+    /// Power it loses, per unit input power.
+    pub loss: f64,
+}
+
+/// The static efficiency of one gear.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GearEfficiencyRow {
+    /// The gear's name.
+    pub name: String,
+    /// The engaged shift elements.
+    pub engaged: Vec<String>,
+    /// Input over output speed.
+    pub ratio: Option<f64>,
+    /// Output over input power.
+    pub efficiency: Option<f64>,
+    /// Output torque per unit input torque, with the losses.
+    pub output: Option<f64>,
+    /// Every gear set's flow and loss.
+    pub sets: OrderedMap<SetEfficiency>,
+    /// Why there is no efficiency, when there is none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+/// The efficiencies as `orrery efficiency --json` prints them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EfficiencyTable {
+    /// What the figures are.
+    pub basis: &'static str,
+    /// One entry per gear.
+    pub gears: Vec<GearEfficiencyRow>,
+}
+
+impl EfficiencyTable {
+    /// The efficiency of every gear of the shift matrix (or of `only`).
+    pub fn of<'a>(
+        topo: &Topology,
+        gears: impl IntoIterator<Item = &'a GearData>,
+    ) -> EfficiencyTable {
+        let gears = gears
+            .into_iter()
+            .map(|g| gear_efficiency(topo, &g.name, &g.elements))
+            .collect();
+        EfficiencyTable {
+            basis: "statics with each gear set's basic efficiency eta0 in the direction of its power flow; powers per unit input power",
+            gears,
+        }
+    }
+}
+
+fn gear_efficiency(topo: &Topology, name: &str, engaged: &[usize]) -> GearEfficiencyRow {
+    let eff = efficiency(topo, engaged);
+    let note = eff.is_none().then(|| {
+        let kin = kinematics(topo, engaged);
+        if kin.dof != 1 {
+            format!("{} degrees of freedom (expected 1)", kin.dof)
+        } else {
+            "no unique static equilibrium (input or output held)".to_string()
+        }
+    });
+    let sets = eff.as_ref().map_or_else(Vec::new, |e| {
+        topo.gearsets
+            .iter()
+            .enumerate()
+            .map(|(g, set)| {
+                let flow = match e.flows[g] {
+                    MeshFlow::Lossless => "lossless",
+                    MeshFlow::Idle => "idle",
+                    MeshFlow::SunDrives => "sun drives",
+                    MeshFlow::SunDriven => "sun driven",
+                };
+                let row = SetEfficiency {
+                    eta0: set.losses.map(|l| l.efficiency),
+                    flow,
+                    through: e.relative_power[g].abs(),
+                    loss: e.losses[g],
+                };
+                (set.name.clone(), row)
+            })
+            .collect()
+    });
+    GearEfficiencyRow {
+        name: name.to_string(),
+        engaged: element_names(topo, engaged),
+        ratio: eff.as_ref().map(|e| e.ratio),
+        efficiency: eff.as_ref().map(|e| e.efficiency),
+        output: eff.as_ref().map(|e| e.output_torque),
+        sets: OrderedMap(sets),
+        note,
     }
 }
 

@@ -110,6 +110,11 @@ pub struct GearSet {
     pub stiffness: Option<Number>,
     /// Damping d_b of the compliant element, N·m·s/rad (eq. (1)).
     pub damping: Option<Number>,
+    /// Basic (stationary-carrier) meshing efficiency η0 in (0, 1]; absent is
+    /// lossless.
+    pub efficiency: Option<Number>,
+    /// Relative power P_th, W, over which the loss switches direction.
+    pub loss_band: Option<Number>,
     /// Span of the whole declaration.
     pub span: Span,
 }

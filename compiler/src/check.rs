@@ -587,6 +587,32 @@ impl<'a> Checker<'a> {
         if let Some(d) = g.damping {
             self.non_negative(d, format_args!("damping of gear set `{name}`"));
         }
+        if let Some(eta) = g.efficiency
+            && !(eta.value > 0.0 && eta.value <= 1.0)
+        {
+            self.error(
+                eta.span,
+                format!(
+                    "efficiency of gear set `{name}` must be in (0, 1] (got {})",
+                    eta.value
+                ),
+            );
+        }
+        if let Some(band) = g.loss_band {
+            self.positive(band, format_args!("loss_band of gear set `{name}`"));
+            if g.efficiency.is_none() {
+                self.error(
+                    band.span,
+                    format!("gear set `{name}` has a loss_band but no efficiency"),
+                );
+            }
+        }
+        let losses = g.efficiency.map(|eta| crate::topology::MeshLosses {
+            efficiency: eta.value,
+            band: g
+                .loss_band
+                .map_or(crate::topology::DEFAULT_LOSS_BAND, |b| b.value),
+        });
         let [Some(a), Some(b), Some(c)] = ports else {
             return None;
         };
@@ -601,6 +627,7 @@ impl<'a> Checker<'a> {
             k: z_ring / z_sun,
             stiffness,
             damping: 0.0,
+            losses,
             docs: g.docs.clone(),
             span: g.span,
         };

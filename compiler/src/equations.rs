@@ -218,6 +218,8 @@ pub struct GearSetHandles {
     pub torques: [usize; 3],
     /// Locals of the sun, carrier and ring powers.
     pub powers: [usize; 3],
+    /// Local of the meshing loss power, for a set with losses.
+    pub mesh_loss: Option<usize>,
 }
 
 /// A clutch's or brake's input, states, parameters and outputs.
@@ -628,12 +630,82 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
             format!("torque of the compliant element of `{}`", set.name),
             Section::GearSets,
         );
+        // Torque coefficients: the discrepancy's, or with meshing losses the
+        // lossy ones of GearSetData::torque_coefficients with a smooth factor
+        // e = η0^tanh(P_rel/P_th) (P_rel: the power entering the set at its
+        // sun in the carrier's frame, from the lossless sun torque
+        // −n_a·T_comp; positive when the sun drives).
+        let (coefficients, mesh) = match set.losses {
+            None => (n, None),
+            Some(losses) => {
+                let eta = b.param(
+                    format!("eta0_{}", set.name),
+                    losses.efficiency,
+                    "1",
+                    format!(
+                        "basic (stationary-carrier) meshing efficiency of `{}`",
+                        set.name
+                    ),
+                );
+                let band = b.param(
+                    format!("P_th_{}", set.name),
+                    losses.band,
+                    "W",
+                    format!(
+                        "relative-power band of the meshing-loss switch of `{}`",
+                        set.name
+                    ),
+                );
+                let rel_speed = b.g.sub(wa, wb);
+                let p = b.g.product(&[n[0], tcomp, rel_speed]);
+                let p_rel = b.local(
+                    format!("P_rel_{}", set.name),
+                    p,
+                    "W",
+                    format!(
+                        "power entering `{}` at its sun in the carrier's frame (lossless)",
+                        set.name
+                    ),
+                    Section::GearSets,
+                );
+                let x = b.g.div(p_rel, band);
+                let s = b.g.tanh(x);
+                let ln_eta = b.g.ln(eta);
+                let exponent = b.g.mul(s, ln_eta);
+                let e = b.g.exp(exponent);
+                let e = b.local(
+                    format!("e_mesh_{}", set.name),
+                    e,
+                    "1",
+                    format!(
+                        "meshing factor of `{}`: η0 when its sun drives, 1/η0 when driven",
+                        set.name
+                    ),
+                    Section::GearSets,
+                );
+                let ek = b.g.mul(e, k);
+                let lossy = match set.kind {
+                    crate::ast::GearSetKind::Simple => {
+                        let den = b.g.add(one, ek);
+                        let na = b.g.div(one, den);
+                        let nc = b.g.div(ek, den);
+                        [na, n[1], nc]
+                    }
+                    crate::ast::GearSetKind::DoublePinion => {
+                        let na = b.g.div(one, ek);
+                        let nb = b.g.sub(one, na);
+                        [na, nb, n[2]]
+                    }
+                };
+                (lossy, Some(()))
+            }
+        };
         let mut torques = [0; 3];
         for port in 0..3 {
             let idx = if port == comp {
                 b.index_of(tcomp)
             } else {
-                let neg = b.g.neg(n[port]);
+                let neg = b.g.neg(coefficients[port]);
                 let t = b.g.mul(neg, tcomp);
                 let what = ["sun", "carrier", "ring"][port];
                 let l = b.local(
@@ -649,7 +721,30 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
             b.terms[set.ports[port]].push((1.0, idx));
             b.powered.push((idx, set.ports[port]));
         }
+        // The loss: what the members put into the set, −ΣT·ω, less what its
+        // spring stores and its damper takes, T_comp·Δω (the lossless set's
+        // net power is exactly −T_comp·Δω).
+        let mesh_loss = mesh.map(|()| {
+            let omegas = [wa, wb, wc];
+            let mut flows = Vec::with_capacity(4);
+            for port in 0..3 {
+                let t = b.g.symbol(Symbol::Local(torques[port]));
+                flows.push(b.g.mul(t, omegas[port]));
+            }
+            flows.push(b.g.mul(tcomp, dw));
+            let delivered = b.g.sum(&flows);
+            let loss = b.g.neg(delivered);
+            let l = b.local(
+                format!("P_mesh_{}", set.name),
+                loss,
+                "W",
+                format!("meshing loss power of `{}`", set.name),
+                Section::GearSets,
+            );
+            b.index_of(l)
+        });
         b.h.gear_sets.push(GearSetHandles {
+            mesh_loss,
             twist: theta_i,
             ratio: b.param_index(k),
             stiffness: b.param_index(c),
@@ -1407,8 +1502,9 @@ pub const AUDIT_CHANNELS: [(AuditChannel, &str, &str); 8] = [
 /// W_engine = ΔE_kin + ΔE_spring + W_clutches + W_gear_dampers + W_shaft_dampers
 ///            + W_tire_slip + W_rolling + W_drag + W_loads
 ///
-/// can be checked to the integrator's tolerance rather than to a quadrature
-/// of samples. The balance is an identity of the equations (each gear set's
+/// (+ W_mesh, a ninth quadrature, in a model whose gear sets have meshing
+/// losses) can be checked to the integrator's tolerance rather than to a
+/// quadrature of samples. The balance is an identity of the equations (each gear set's
 /// ports deliver −T_comp·Δω, each clutch −T·ω_slip, each shaft −T·φ̇), so its
 /// residual measures integration error alone. The quadratures feed back into
 /// nothing; their Jacobian rows are exact.
@@ -1489,7 +1585,28 @@ pub fn derive_audited(topo: &Topology) -> Equations {
             channels[7].push(sym(&mut eq, Symbol::Local(i)));
         }
     }
-    for (&(channel, state, doc), terms) in AUDIT_CHANNELS.iter().zip(channels) {
+    // Meshing losses: a ninth channel, only in models that have them (so the
+    // lossless models keep their eight quadratures).
+    let mesh: Vec<usize> = eq
+        .handles
+        .gear_sets
+        .iter()
+        .filter_map(|h| h.mesh_loss)
+        .collect();
+    let mut listed: Vec<(AuditChannel, &str, &str)> = AUDIT_CHANNELS.to_vec();
+    if !mesh.is_empty() {
+        listed.push((
+            AuditChannel::MeshLosses,
+            "W_mesh",
+            "work lost in the gear meshes (∫P_mesh)",
+        ));
+        channels.push(
+            mesh.into_iter()
+                .map(|i| sym(&mut eq, Symbol::Local(i)))
+                .collect(),
+        );
+    }
+    for (&(channel, state, doc), terms) in listed.iter().zip(channels) {
         let power = eq.graph.sum(&terms);
         let li = eq.locals.len();
         let pname = format!("P_audit{}", &state[1..]);

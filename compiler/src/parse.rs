@@ -225,6 +225,8 @@ const GEARSET_KEYS: &[Key] = &[
     req("teeth", Kind::Teeth),
     opt("stiffness", Kind::Number),
     opt("damping", Kind::Number),
+    opt("efficiency", Kind::Number),
+    opt("loss_band", Kind::Number),
 ];
 const FRICTION_KEYS: &[Key] = &[req("curve", Kind::Curve), req("sigma0", Kind::Number)];
 const SHIFT_KEYS: &[Key] = &[
@@ -622,6 +624,8 @@ impl ModelParser {
                 teeth_ring,
                 stiffness: f.number("stiffness"),
                 damping: f.number("damping"),
+                efficiency: f.number("efficiency"),
+                loss_band: f.number("loss_band"),
                 span,
             })
         })();

@@ -46,11 +46,32 @@ pub struct GearSetData {
     pub stiffness: f64,
     /// Damping of the compliant element, N·m·s/rad.
     pub damping: f64,
+    /// Meshing losses, when the declaration gives an efficiency.
+    pub losses: Option<MeshLosses>,
     /// Doc comments.
     pub docs: Vec<String>,
     /// Where it was declared.
     pub span: Span,
 }
+
+/// A gear set's meshing losses: the basic efficiency η0 of its sun–ring train
+/// with the carrier held, applied in the direction of the power that flows
+/// through the train in the carrier's frame (η0 when the sun drives, 1/η0 when
+/// it is driven), switched smoothly over a relative-power band P_th so the
+/// Jacobian stays continuous — the paper's remedy for a lossless model
+/// (meshing losses by an efficiency parameter), without events.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshLosses {
+    /// Basic efficiency η0 ∈ (0, 1].
+    pub efficiency: f64,
+    /// Relative-power band P_th, W.
+    pub band: f64,
+}
+
+/// Default relative-power band of the meshing-loss switch, W: small against
+/// the kilowatts a loaded set passes, large enough that the switch is a
+/// smooth function at the integrator's step sizes.
+pub const DEFAULT_LOSS_BAND: f64 = 10.0;
 
 impl GearSetData {
     /// Coefficients n of the speed discrepancy Δω = n · (ω_a, ω_b, ω_c),
@@ -69,6 +90,26 @@ impl GearSetData {
         match self.kind {
             GearSetKind::Simple => [1.0 / (k + 1.0), -1.0, k / (k + 1.0)],
             GearSetKind::DoublePinion => [1.0 / k, (k - 1.0) / k, -1.0],
+        }
+    }
+
+    /// Torque coefficients n′ with meshing factor `e` in the sun–ring train:
+    /// the set's torques are T_port = −n′_port · T_comp, with T_ring/T_sun
+    /// = e · (n_ring/n_sun) (e = 1 lossless, η0 when the sun drives in the
+    /// carrier's frame, 1/η0 when it is driven) and T_a + T_b + T_c = 0 (the
+    /// set is massless and not held). With e = 1 these are
+    /// [`Self::discrepancy_coefficients`].
+    ///
+    /// Simple (carrier compliant): [1/(1 + e·k), −1, e·k/(1 + e·k)].
+    /// Double-pinion (ring compliant): [1/(e·k), 1 − 1/(e·k), −1].
+    pub fn torque_coefficients(&self, e: f64) -> [f64; 3] {
+        if e == 1.0 {
+            return self.discrepancy_coefficients();
+        }
+        let k = self.k;
+        match self.kind {
+            GearSetKind::Simple => [1.0 / (1.0 + e * k), -1.0, e * k / (1.0 + e * k)],
+            GearSetKind::DoublePinion => [1.0 / (e * k), 1.0 - 1.0 / (e * k), -1.0],
         }
     }
 

@@ -104,6 +104,7 @@ mod nine_speed {
                 k: f64::from(zr) / f64::from(zs),
                 stiffness: 5e5,
                 damping: 100.0,
+                losses: None,
                 docs: Vec::new(),
                 span,
             })

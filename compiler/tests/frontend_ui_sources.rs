@@ -119,7 +119,7 @@ const EXPECTED: &[(&str, &[(&str, &str)])] = &[
         "unknown_key.rs",
         &[(
             "unknown key `stifness` in gear set `EG1` (expected one of `sun`, `carrier`, `ring`, \
-             `teeth`, `stiffness` or `damping`); did you mean `stiffness`?",
+             `teeth`, `stiffness`, `damping`, `efficiency` or `loss_band`); did you mean `stiffness`?",
             "stifness: 4e5",
         )],
     ),

@@ -150,8 +150,9 @@ class Model:
         (lists of shift elements), one column per shift element (its torque T,
         acting +T on its ``to`` member: NaN where it is not engaged, 0 where
         it is engaged but idle), ``output`` (the load torque at the output:
-        the ratio), ``<set>.sun``, ``<set>.carrier``, ``<set>.ring`` for each
-        gear set (torques it exerts on its members), and ``note`` (why a gear
+        the ratio), ``fixed.<member>`` for each fixed member (the torque the
+        housing exerts on it), ``<set>.sun``, ``<set>.carrier``, ``<set>.ring``
+        for each gear set (torques it exerts on its members), and ``note`` (why a gear
         has no equilibrium, else empty). Everything NaN in a gear without a
         unique equilibrium.
         """
@@ -178,6 +179,8 @@ class Model:
             for name in element_names:
                 rec[name] = torques.get(name, np.nan)
             rec["output"] = np.nan if g["output"] is None else g["output"]
+            for name, t in g.get("fixed", {}).items():
+                rec[f"fixed.{name}"] = t
             sets = g["gearsets"]
             for name in set_names:
                 t = sets.get(name, {})
@@ -188,6 +191,36 @@ class Model:
         frame = pd.DataFrame.from_records(records)
         frame["gear"] = frame["gear"].astype(str)
         frame["note"] = frame["note"].astype(str)
+        return frame.set_index("gear")
+
+    def efficiency(self) -> pd.DataFrame:
+        """Static efficiency of every gear, as ``orrery efficiency`` prints it.
+
+        Each gear set's basic efficiency eta0 applied in the direction of the
+        power through its sun-ring train (seen from its carrier) in the
+        statics. One row per gear (index ``gear``). Columns: ``ratio``,
+        ``efficiency`` (output over input power), ``output`` (output torque
+        per unit input torque, with the losses), and for each gear set
+        ``<set>.flow`` (``lossless``, ``idle``, ``sun drives``, ``sun
+        driven``), ``<set>.through`` (power through the train per unit input
+        power) and ``<set>.loss`` (power lost per unit input power).
+        """
+        gears = json.loads(self._native.efficiency_json())["gears"]
+        records = []
+        for g in gears:
+            rec: Dict[str, Any] = {
+                "gear": g["name"],
+                "ratio": np.nan if g["ratio"] is None else g["ratio"],
+                "efficiency": np.nan if g["efficiency"] is None else g["efficiency"],
+                "output": np.nan if g["output"] is None else g["output"],
+            }
+            for name, s in g["sets"].items():
+                rec[f"{name}.flow"] = s["flow"]
+                rec[f"{name}.through"] = s["through"]
+                rec[f"{name}.loss"] = s["loss"]
+            records.append(rec)
+        frame = pd.DataFrame.from_records(records)
+        frame["gear"] = frame["gear"].astype(str)
         return frame.set_index("gear")
 
     def simulate(

@@ -17,7 +17,7 @@
 //! keep running).
 
 use orrery::catalog::{self, WithModel};
-use orrery::report::{RatioTable, StaticsTable};
+use orrery::report::{EfficiencyTable, RatioTable, StaticsTable};
 use orrery::sim::scenario::{BUILT_IN as BUILT_IN_SCENARIOS, RUN_UP};
 use orrery::sim::{EnergyAudit, Results, Scenario, SimError, energy_audit, simulate};
 use orrery::sweep::drive::{self, Batching};
@@ -269,6 +269,20 @@ impl NativeModel {
             )));
         }
         to_json(&StaticsTable::of(topo))
+    }
+
+    /// The static efficiency of every gear of the shift matrix, as JSON
+    /// (`orrery efficiency --json`).
+    fn efficiency_json(&self) -> PyResult<String> {
+        let model = self.model()?;
+        let topo = &model.compiled.topology;
+        if topo.gears.is_empty() {
+            return Err(value_error(format!(
+                "{}: model `{}` has no shift matrix (`gears {{ … }}`)",
+                model.origin, topo.name
+            )));
+        }
+        to_json(&EfficiencyTable::of(topo, &topo.gears))
     }
 
     /// The model's parameters: (name, unit, declared value).

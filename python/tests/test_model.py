@@ -329,6 +329,7 @@ def test_ratios_and_statics_are_the_clis_json(name, orrery_bin):
         (["ratios"], model._native.ratios_json(False)),
         (["ratios", "--all-combinations"], model._native.ratios_json(True)),
         (["statics"], model._native.statics_json()),
+        (["efficiency"], model._native.efficiency_json()),
     ]:
         cli = subprocess.run(
             [str(orrery_bin), *command, name, "--json"],
@@ -337,3 +338,30 @@ def test_ratios_and_statics_are_the_clis_json(name, orrery_bin):
             text=True,
         ).stdout
         assert json.loads(native) == json.loads(cli), command
+
+
+def test_efficiency_of_a_lossy_set_with_its_ring_fixed(tmp_path):
+    # One simple set, k = 3, eta0 = 0.97, ring bolted to the case, sun in,
+    # carrier out: eta = (1 + k*eta0)/(1 + k), the housing holds k per unit
+    # input torque.
+    gear = tmp_path / "stage.gear"
+    gear.write_text(
+        "pub model Stage;\n"
+        "input member inp { inertia: 0.05 }\n"
+        "member sun { inertia: 0.01 }\n"
+        "output member carrier { inertia: 0.05 }\n"
+        "fixed member ring;\n"
+        "gearset g: simple { sun: sun, carrier: carrier, ring: ring, teeth: 30 / 90, efficiency: 0.97 }\n"
+        "friction wet { curve: [0 => 0.10, 20 => 0.12], sigma0: 3000 }\n"
+        "clutch C1 from inp to sun { friction: wet, plates: 4, radius: 0.08, piston: 0.01, spring: 1000 }\n"
+        "engine on inp { torque: [0 => 100, 6000 => 100] }\n"
+        "load drag on carrier { viscous: 20 }\n"
+        "gears { 1: C1 }\n"
+    )
+    m = orrery.Model(gear)
+    eff = m.efficiency()
+    assert eff.loc["1", "efficiency"] == pytest.approx((1 + 3 * 0.97) / 4, abs=1e-12)
+    assert eff.loc["1", "g.flow"] == "sun drives"
+    assert eff.loc["1", "g.loss"] == pytest.approx(1 - (1 + 3 * 0.97) / 4, abs=1e-12)
+    st = m.statics()
+    assert st.loc["1", "fixed.ring"] == pytest.approx(3.0, abs=1e-12)

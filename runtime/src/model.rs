@@ -396,6 +396,9 @@ pub enum AuditChannel {
     Drag,
     /// Taken by viscous rig loads.
     Loads,
+    /// Lost in the gear meshes (only in models whose gear sets have an
+    /// efficiency).
+    MeshLosses,
 }
 
 /// An energy-audit quadrature state.

@@ -40,6 +40,8 @@ pub enum Command {
     Ratios(RatiosArgs),
     /// Static torque of every shift element, gear-set element and the output, per unit input torque
     Statics(StaticsArgs),
+    /// Efficiency of every gear from the gear sets' basic efficiencies and the statics' power flow
+    Efficiency(EfficiencyArgs),
     /// Compile a model and report every mistake with file:line:col
     Check(CheckArgs),
     /// Simulate a scenario on any model (default: the nine-speed vehicle) and write CSV, JSON and plots
@@ -95,6 +97,20 @@ pub struct StaticsArgs {
     #[arg(value_name = "MODEL")]
     pub model: PathBuf,
     /// Print JSON: {"gears":[{"name","ratio","elements","gearsets","output"}, …]}
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `orrery efficiency`.
+#[derive(Debug, Args)]
+pub struct EfficiencyArgs {
+    /// The model: a `.gear` file or a built-in model name
+    #[arg(value_name = "MODEL")]
+    pub model: PathBuf,
+    /// Only this gear of the shift matrix (`R`, `1`, …)
+    #[arg(long, value_name = "N")]
+    pub gear: Option<String>,
+    /// Print JSON: {"gears":[{"name","engaged","ratio","efficiency","output","sets"}, …]}
     #[arg(long)]
     pub json: bool,
 }

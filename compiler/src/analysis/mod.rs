@@ -7,6 +7,8 @@
 //!   degree-of-freedom errors ([`gear_diagnostics`]);
 //! - [`statics`](mod@statics): system (2) at steady speed (J·ω̇ = 0), the torque of every
 //!   gear-set element and shift element per unit input torque;
+//! - [`efficiency`](mod@efficiency): every gear's efficiency from the gear sets' basic
+//!   efficiencies η0 in the directions the statics' power takes;
 //! - [`sizing`](mod@sizing): clutch capacities against the largest static torques;
 //! - [`powerflow`](mod@powerflow): port powers, and the power-flow graph with its splits,
 //!   merges and circulation loops (the paper's Fig. 4).
@@ -16,19 +18,21 @@
 //! −T on X, a gear set exerts T_port = −n_port·λ on its members, a port power
 //! is positive when it flows from the member into the element.
 
+pub mod efficiency;
 pub mod kinematics;
 mod linalg;
 pub mod powerflow;
 pub mod sizing;
 pub mod statics;
 
+pub use efficiency::{GearEfficiency, MeshFlow, efficiency};
 pub use kinematics::{
     GearKinematics, GearRatio, MAX_COMBINATIONS, constraint_rows, fixed_members, gear_diagnostics,
     kinematics, ratio_table,
 };
 pub use powerflow::{PortPower, PowerFlow, power_flow, static_port_powers};
 pub use sizing::{ElementSizing, clutch_sizing};
-pub use statics::{Statics, statics};
+pub use statics::{Statics, statics, statics_with_mesh_factors};
 
 #[cfg(test)]
 mod tests {
@@ -71,6 +75,7 @@ mod tests {
                 k: K,
                 stiffness: 5e5,
                 damping: 100.0,
+                losses: None,
                 docs: Vec::new(),
                 span,
             }],

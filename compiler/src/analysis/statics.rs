@@ -47,6 +47,18 @@ pub struct Statics {
 /// has one degree of freedom, the input and output turn, and the equilibrium
 /// is unique (it is not when gear sets duplicate each other's constraints).
 pub fn statics(topo: &Topology, engaged: &[usize]) -> Option<Statics> {
+    statics_with_mesh_factors(topo, engaged, &vec![1.0; topo.gearsets.len()])
+}
+
+/// [`statics`] with gear set `g`'s torques in the ratio of
+/// [`GearSetData::torque_coefficients`](crate::topology::GearSetData::torque_coefficients)`(factors[g])`
+/// (1 is lossless; η0 or 1/η0 with meshing losses in a known direction). The
+/// kinematics stay rigid: losses change torques, not speeds.
+pub fn statics_with_mesh_factors(
+    topo: &Topology,
+    engaged: &[usize],
+    factors: &[f64],
+) -> Option<Statics> {
     let engaged = sanitize(topo, engaged);
     let kin = kinematics(topo, &engaged);
     if kin.dof != 1 || kin.ratio.is_none() {
@@ -60,7 +72,23 @@ pub fn statics(topo: &Topology, engaged: &[usize]) -> Option<Statics> {
         .copied()
         .filter(|e| !kin.idle.contains(e))
         .collect();
-    let rows = constraint_rows(topo, &carrying);
+    let mut rows = constraint_rows(topo, &carrying);
+    let sets = topo.gearsets.len();
+    let coefficients: Vec<[f64; 3]> = topo
+        .gearsets
+        .iter()
+        .enumerate()
+        .map(|(g, set)| set.torque_coefficients(factors.get(g).copied().unwrap_or(1.0)))
+        .collect();
+    // The first rows are the gear sets' (kinematics::constraint_rows); as
+    // torque columns they carry the (possibly lossy) torque coefficients.
+    for (g, set) in topo.gearsets.iter().enumerate() {
+        let row = &mut rows[g];
+        row.iter_mut().for_each(|x| *x = 0.0);
+        for (&member, c) in set.ports.iter().zip(coefficients[g]) {
+            row[member] += c;
+        }
+    }
     let unknowns = rows.len() + 1;
     let mut a = DMatrix::zeros(n, unknowns);
     for (j, row) in rows.iter().enumerate() {
@@ -72,12 +100,10 @@ pub fn statics(topo: &Topology, engaged: &[usize]) -> Option<Statics> {
     let b = DVector::from_fn(n, |i, _| if i == topo.input { 1.0 } else { 0.0 });
     let x = linalg::solve_unique(&a, &b)?;
 
-    let sets = topo.gearsets.len();
-    let gearset_torques = topo
-        .gearsets
+    let gearset_torques = coefficients
         .iter()
         .enumerate()
-        .map(|(g, set)| set.discrepancy_coefficients().map(|c| -c * x[g]))
+        .map(|(g, n)| n.map(|c| -c * x[g]))
         .collect();
     let shift_torques = engaged
         .iter()

@@ -1,6 +1,7 @@
 //! One module per subcommand; [`run`] dispatches.
 
 mod check;
+mod efficiency;
 mod equations;
 pub mod fmu;
 mod powerflow;
@@ -20,6 +21,7 @@ pub fn run(command: Command) -> Result<(), CliError> {
         Command::Equations(a) => equations::run(&a),
         Command::Ratios(a) => ratios::run(&a),
         Command::Statics(a) => statics::run(&a),
+        Command::Efficiency(a) => efficiency::run(&a),
         Command::Check(a) => check::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Powerflow(a) => powerflow::run(&a),
