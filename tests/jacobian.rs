@@ -25,6 +25,7 @@ fn random_point(rng: &mut Rng, kinds: &[StateKind]) -> ([f64; N], [f64; M]) {
             StateKind::WheelSpeed => rng.uniform(0.0, 120.0),
             StateKind::VehicleSpeed => rng.uniform(0.0, 45.0),
             StateKind::Energy => rng.uniform(0.0, 1e5),
+            StateKind::Temperature => rng.uniform(0.0, 150.0),
         };
     }
     let mut u = [0.0; M];
@@ -56,6 +57,7 @@ fn typical_scale(kind: StateKind) -> f64 {
         StateKind::WheelSpeed => 50.0,
         StateKind::VehicleSpeed => 20.0,
         StateKind::Energy => 1e4,
+        StateKind::Temperature => 10.0,
     }
 }
 

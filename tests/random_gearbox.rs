@@ -187,6 +187,7 @@ fn typical_scale(kind: StateKind) -> f64 {
         StateKind::WheelSpeed => 50.0,
         StateKind::VehicleSpeed => 20.0,
         StateKind::Energy => 1e4,
+        StateKind::Temperature => 10.0,
     }
 }
 

@@ -178,6 +178,18 @@ pub struct ShiftElement {
     pub max_pressure: Option<Number>,
     /// LuGre damping σ1, s/rad; default: critically damped bristle mode.
     pub sigma1: Option<Number>,
+    /// Viscous drag of the open element (oil film shear), N·m·s/rad.
+    pub drag: Option<Number>,
+    /// Slip speed above which the drag falls off, rad/s.
+    pub drag_fade: Option<Number>,
+    /// Heat capacity of the plate pack, J/K (turns the thermal model on).
+    pub heat_capacity: Option<Number>,
+    /// Heat transfer to the oil, W/K.
+    pub cooling: Option<Number>,
+    /// Oil temperature, °C.
+    pub oil_temperature: Option<Number>,
+    /// Relative change of μ per kelvin above the oil temperature, 1/K.
+    pub mu_temperature: Option<Number>,
     /// Span of the whole declaration.
     pub span: Span,
 }

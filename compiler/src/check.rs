@@ -718,6 +718,50 @@ impl<'a> Checker<'a> {
         if let Some(sigma1) = s.sigma1 {
             self.non_negative(sigma1, what("sigma1"));
         }
+        if let Some(d) = s.drag {
+            self.non_negative(d, what("drag"));
+        }
+        if let Some(f) = s.drag_fade {
+            self.positive(f, what("drag_fade"));
+            if s.drag.is_none() {
+                self.error(
+                    f.span,
+                    format!("{noun} `{name}` has a drag_fade but no drag"),
+                );
+            }
+        }
+        if let Some(c) = s.heat_capacity {
+            self.positive(c, what("heat_capacity"));
+        }
+        if let Some(h) = s.cooling {
+            self.non_negative(h, what("cooling"));
+        }
+        for (key, n) in [
+            ("cooling", s.cooling),
+            ("oil_temperature", s.oil_temperature),
+            ("mu_temperature", s.mu_temperature),
+        ] {
+            if let (Some(n), None) = (n, s.heat_capacity) {
+                self.error(
+                    n.span,
+                    format!(
+                        "{noun} `{name}` has a {key} but no heat_capacity (the thermal model's)"
+                    ),
+                );
+            }
+        }
+        let drag = s.drag.map(|d| crate::topology::OpenDrag {
+            viscous: d.value,
+            fade: s.drag_fade.map(|f| f.value),
+        });
+        let thermal = s.heat_capacity.map(|c| crate::topology::Thermal {
+            capacity: c.value,
+            cooling: s.cooling.map_or(0.0, |h| h.value),
+            oil: s
+                .oil_temperature
+                .map_or(crate::topology::DEFAULT_OIL_TEMPERATURE, |t| t.value),
+            mu_slope: s.mu_temperature.map(|a| a.value),
+        });
         // Maximum clamp force; a spring stronger than the piston at full
         // pressure means the element can never engage.
         let clamp = match (max_pressure, piston_ok && spring_ok) {
@@ -769,6 +813,8 @@ impl<'a> Checker<'a> {
             valve_lag,
             max_pressure: max_pressure.unwrap_or(DEFAULT_MAX_PRESSURE),
             sigma1,
+            drag,
+            thermal,
             docs: s.docs.clone(),
             span: s.span,
         })

@@ -728,6 +728,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
                 StateKind::WheelSpeed => "WheelSpeed",
                 StateKind::VehicleSpeed => "VehicleSpeed",
                 StateKind::Energy => "Energy",
+                StateKind::Temperature => "Temperature",
             }
         );
         quote!(model::Variable { name: #n, unit: #unit, kind: model::StateKind::#kind, doc: #doc })

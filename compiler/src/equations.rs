@@ -225,6 +225,11 @@ pub struct GearSetHandles {
 /// A clutch's or brake's input, states, parameters and outputs.
 #[derive(Clone, Copy, Debug)]
 pub struct ShiftHandles {
+    /// Local of the drag torque, for an element with drag.
+    pub drag: Option<usize>,
+    /// State of the temperature rise and local of the pack temperature, for
+    /// an element with a thermal model.
+    pub temperature: Option<(usize, usize)>,
     /// Input index of the pressure command.
     pub command: usize,
     /// State index of the booster pressure.
@@ -888,7 +893,80 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
         let mu_i = b.index_of(mu);
         b.locals[mu_i].kind = OutputKind::FrictionCoefficient;
         // T_FC = F_N·μ_f·R_f·n_f
-        let t = b.g.product(&[fn_, mu, radius, plates]);
+        let mut t = b.g.product(&[fn_, mu, radius, plates]);
+        // The plate pack's temperature rise ΔT (state), optionally scaling
+        // the friction torque by exp(α·ΔT).
+        let thermal = se.thermal.map(|th| {
+            let (rise_i, rise) = b.state(
+                format!("dT_{}", se.name),
+                format!("ΔT_{}", se.name),
+                StateKind::Temperature,
+                "K",
+                format!("plate-pack temperature rise of `{}` above the oil", se.name),
+            );
+            let capacity = b.param(
+                format!("C_th_{}", se.name),
+                th.capacity,
+                "J/K",
+                format!("heat capacity of the plate pack of `{}`", se.name),
+            );
+            let cooling = b.param(
+                format!("h_th_{}", se.name),
+                th.cooling,
+                "W/K",
+                format!("heat transfer from `{}` to the oil", se.name),
+            );
+            let oil = b.param(
+                format!("T_oil_{}", se.name),
+                th.oil,
+                "°C",
+                format!("oil temperature around `{}`", se.name),
+            );
+            if let Some(alpha) = th.mu_slope {
+                let alpha = b.param(
+                    format!("alpha_mu_{}", se.name),
+                    alpha,
+                    "1/K",
+                    format!("relative change of μ of `{}` per kelvin", se.name),
+                );
+                let x = b.g.mul(alpha, rise);
+                let scale = b.g.exp(x);
+                t = b.g.mul(t, scale);
+            }
+            (rise_i, rise, capacity, cooling, oil)
+        });
+        // Oil-film drag while slipping: d·ω / (1 + (ω/ω_f)²).
+        let drag = se.drag.map(|drag| {
+            let d = b.param(
+                format!("d_drag_{}", se.name),
+                drag.viscous,
+                "N·m·s/rad",
+                format!("viscous drag of `{}` while it slips", se.name),
+            );
+            let mut td = b.g.mul(d, slip);
+            if let Some(fade) = drag.fade {
+                let wf = b.param(
+                    format!("w_fade_{}", se.name),
+                    fade,
+                    "rad/s",
+                    format!("slip speed above which the drag of `{}` falls", se.name),
+                );
+                let x = b.g.div(slip, wf);
+                let x2 = b.g.powi(x, 2);
+                let one = b.c(1.0);
+                let den = b.g.add(one, x2);
+                td = b.g.div(td, den);
+            }
+            let td = b.local(
+                format!("T_drag_{}", se.name),
+                td,
+                "N·m",
+                format!("oil-film drag torque of `{}`", se.name),
+                Section::Friction,
+            );
+            t = b.g.add(t, td);
+            b.index_of(td)
+        });
         let t = b.local(
             format!("T_{}", se.name),
             t,
@@ -897,7 +975,26 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
             Section::Friction,
         );
         let ti = b.index_of(t);
+        // C·dΔT/dt = T·ω_slip − h·ΔT: all the element dissipates heats the
+        // pack, the oil takes h·ΔT.
+        let temperature = thermal.map(|(rise_i, rise, capacity, cooling, oil)| {
+            let heat = b.g.mul(t, slip);
+            let loss = b.g.mul(cooling, rise);
+            let net = b.g.sub(heat, loss);
+            b.derivatives[rise_i] = Some(b.g.div(net, capacity));
+            let temp = b.g.add(oil, rise);
+            let temp = b.local(
+                format!("T_pack_{}", se.name),
+                temp,
+                "°C",
+                format!("plate-pack temperature of `{}`", se.name),
+                Section::Friction,
+            );
+            (rise_i, b.index_of(temp))
+        });
         b.h.shift_elements.push(ShiftHandles {
+            drag,
+            temperature,
             command: pressure_inputs[ei],
             pressure: p_i,
             bristle: z_i,

@@ -110,7 +110,7 @@ fn state_section(eq: &Equations, i: usize) -> Option<Section> {
     match eq.states[i].kind {
         MemberSpeed => None,
         GearSetTwist => Some(Section::GearSets),
-        FrictionState | Pressure => Some(Section::Friction),
+        FrictionState | Pressure | Temperature => Some(Section::Friction),
         ShaftTwist | WheelSpeed | VehicleSpeed => Some(Section::LoadSide),
         Energy => Some(Section::Audit),
     }

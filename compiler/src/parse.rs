@@ -238,6 +238,12 @@ const SHIFT_KEYS: &[Key] = &[
     opt("valve_lag", Kind::Number),
     opt("max_pressure", Kind::Number),
     opt("sigma1", Kind::Number),
+    opt("drag", Kind::Number),
+    opt("drag_fade", Kind::Number),
+    opt("heat_capacity", Kind::Number),
+    opt("cooling", Kind::Number),
+    opt("oil_temperature", Kind::Number),
+    opt("mu_temperature", Kind::Number),
 ];
 const ENGINE_KEYS: &[Key] = &[req("torque", Kind::Curve)];
 const LOAD_KEYS: &[Key] = &[req("viscous", Kind::Number)];
@@ -689,6 +695,12 @@ impl ModelParser {
                 valve_lag: f.number("valve_lag"),
                 max_pressure: f.number("max_pressure"),
                 sigma1: f.number("sigma1"),
+                drag: f.number("drag"),
+                drag_fade: f.number("drag_fade"),
+                heat_capacity: f.number("heat_capacity"),
+                cooling: f.number("cooling"),
+                oil_temperature: f.number("oil_temperature"),
+                mu_temperature: f.number("mu_temperature"),
                 span,
             })
         })();

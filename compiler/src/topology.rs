@@ -54,6 +54,37 @@ pub struct GearSetData {
     pub span: Span,
 }
 
+/// The viscous drag of a wet clutch's oil film while it slips: the torque
+/// d·ω_slip (acting like the friction torque, +T on `to`), or with a fade
+/// speed ω_f, d·ω_slip / (1 + (ω_slip/ω_f)²), which peaks at ω_f and falls
+/// off above it as the film breaks up. It is there in every state of the
+/// element (an engaged element does not slip, so it then carries nothing).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpenDrag {
+    /// d, N·m·s/rad.
+    pub viscous: f64,
+    /// ω_f, rad/s.
+    pub fade: Option<f64>,
+}
+
+/// A shift element's lumped plate-pack temperature: C·dΔT/dt = P − h·ΔT, with
+/// P = T·ω_slip everything the element dissipates (friction and drag) and ΔT
+/// the rise above the oil; optionally μ scaled by exp(α·ΔT).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thermal {
+    /// C, J/K.
+    pub capacity: f64,
+    /// h, W/K.
+    pub cooling: f64,
+    /// T_oil, °C.
+    pub oil: f64,
+    /// α, 1/K (`None`: μ does not depend on temperature).
+    pub mu_slope: Option<f64>,
+}
+
+/// Oil temperature of a thermal model without `oil_temperature`, °C.
+pub const DEFAULT_OIL_TEMPERATURE: f64 = 80.0;
+
 /// A gear set's meshing losses: the basic efficiency η0 of its sun–ring train
 /// with the carrier held, applied in the direction of the power that flows
 /// through the train in the carrier's frame (η0 when the sun drives, 1/η0 when
@@ -158,6 +189,10 @@ pub struct ShiftData {
     pub max_pressure: f64,
     /// LuGre damping σ1, s/rad.
     pub sigma1: f64,
+    /// Viscous drag while slipping, if declared.
+    pub drag: Option<OpenDrag>,
+    /// Lumped plate-pack temperature, if declared.
+    pub thermal: Option<Thermal>,
     /// Doc comments.
     pub docs: Vec<String>,
     /// Where it was declared.

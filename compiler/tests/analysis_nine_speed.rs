@@ -136,6 +136,8 @@ mod nine_speed {
                 valve_lag: 0.02,
                 max_pressure: 20e5,
                 sigma1: 0.5,
+                drag: None,
+                thermal: None,
                 docs: Vec::new(),
                 span,
             })

@@ -145,6 +145,7 @@ pub fn nominal(kind: StateKind) -> f64 {
         StateKind::Pressure => 1e6,
         StateKind::ShaftTwist => 1e-1,
         StateKind::Energy => 1e5,
+        StateKind::Temperature => 10.0,
     }
 }
 

@@ -75,6 +75,8 @@ pub enum StateKind {
     VehicleSpeed,
     /// An energy-audit quadrature ∫P dt, J.
     Energy,
+    /// Temperature rise of a shift element's plate pack above the oil, K.
+    Temperature,
 }
 
 /// What an input signal is.

@@ -191,6 +191,7 @@ fn atol_scale(kind: StateKind) -> f64 {
         StateKind::Pressure => 1e5,
         StateKind::ShaftTwist => 1e-1,
         StateKind::Energy => 1.0,
+        StateKind::Temperature => 1e-2,
     }
 }
 

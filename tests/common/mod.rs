@@ -47,6 +47,7 @@ pub fn random_point<S: AsRef<str>>(
             StateKind::WheelSpeed => rng.uniform(0.0, 120.0),
             StateKind::VehicleSpeed => rng.uniform(0.0, 45.0),
             StateKind::Energy => rng.uniform(0.0, 1e5),
+            StateKind::Temperature => rng.uniform(0.0, 150.0),
         })
         .collect();
     let (mut u, mut du) = (Vec::new(), Vec::new());

@@ -92,6 +92,8 @@ mod tests {
                 valve_lag: 0.02,
                 max_pressure: 20e5,
                 sigma1: 0.5,
+                drag: None,
+                thermal: None,
                 docs: Vec::new(),
                 span,
             }],

@@ -154,6 +154,7 @@ fn atol_scale(kind: StateKind) -> f64 {
         | StateKind::WheelSpeed
         | StateKind::VehicleSpeed
         | StateKind::Energy => 1.0,
+        StateKind::Temperature => 1e-2,
     }
 }
 
