@@ -242,3 +242,46 @@ fn options_without_their_model_are_errors() {
         assert!(text.contains(expected), "missing `{expected}` in:\n{text}");
     }
 }
+
+/// The shift metrics' peak temperature (null before there was a thermal
+/// model) is the pack temperature's maximum over the shift's window, in K.
+#[test]
+fn shift_metrics_report_the_peak_pack_temperature() {
+    use orrery::sim::metrics::{MetricOptions, shift_metrics};
+    let source = orrery::models::SIMPSON_SOURCE
+        .replace("spring: 1000 }", "spring: 1000, heat_capacity: 500 }");
+    assert_eq!(source.matches("heat_capacity").count(), 4);
+    let m = orrery::compiler::compile_str(&source).unwrap().model();
+    let scenario = Scenario::built_in("simpson-1-2-3").unwrap();
+    let r = simulate(&m, &scenario, &mut |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let shifts = shift_metrics(&r, &MetricOptions::default());
+    assert_eq!(shifts.len(), 2, "{shifts:#?}");
+    let t = r.time();
+    let mut heated = 0;
+    for s in &shifts {
+        for e in &s.elements {
+            let pack = column(&r, &format!("T_pack_{}", e.name));
+            let [t0, t1] = s.window_s;
+            let sampled = (0..t.len())
+                .filter(|&k| t[k] >= t0 && t[k] <= t1)
+                .map(|k| pack[k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let peak = e.peak_temperature_k.expect("a thermal model") - 273.15;
+            // The window's ends are interpolated, so the peak is at least
+            // the sampled maximum and within a sample's change of it.
+            assert!(
+                peak >= sampled - 1e-9 && peak - sampled < 0.5,
+                "{}: {peak} vs {sampled}",
+                e.name
+            );
+            assert!(peak >= 80.0 - 1e-9);
+            if peak > 81.0 {
+                heated += 1;
+            }
+        }
+    }
+    assert!(
+        heated >= 2,
+        "the on-coming elements heat up in their shifts"
+    );
+}

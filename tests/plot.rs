@@ -136,6 +136,7 @@ impl Synth {
                 // The figures do not read the clamp force (the shift
                 // metrics do).
                 clamp_force: 0,
+                temperature: None,
             });
         }
         let mut gear_sets = Vec::new();

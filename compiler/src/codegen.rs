@@ -829,11 +829,18 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
         );
         let (start, len) = (u(e.friction_curve.start), u(e.friction_curve.len));
         let fc = quote!(model::Knots { start: #start, len: #len });
+        let temperature = match e.temperature {
+            Some(o) => {
+                let o = output_id(o);
+                quote!(Some(#o))
+            }
+            None => quote!(None),
+        };
         quote!(model::ShiftElement {
             name: #n, from: #from, to: #to, command: #command, pressure: #pressure,
             bristle: #bristle, slip: #slip, clamp_force: #clamp, friction_coefficient: #mu,
             torque: #torque, power: #power, piston: #piston, spring: #spring, radius: #radius,
-            faces: #faces, sigma0: #sigma0, friction_curve: #fc,
+            faces: #faces, sigma0: #sigma0, friction_curve: #fc, temperature: #temperature,
         })
     });
     let gears = d.gears.iter().map(|g| {

@@ -257,6 +257,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             faces: par(sh.faces),
             sigma0: par(sh.sigma0),
             friction_curve: material[s.friction],
+            temperature: sh.temperature.map(|(_, local)| out(local)),
         })
         .collect();
     let gears = topo

@@ -288,6 +288,8 @@ pub struct ShiftElement<S> {
     /// Static friction curve μ_fs over |ω_slip| (rad/s ⇒ 1), as declared:
     /// its knots in [`Description::knots`].
     pub friction_curve: Knots,
+    /// Plate-pack temperature, °C, for an element with a thermal model.
+    pub temperature: Option<OutputId>,
 }
 
 impl<S> ShiftElement<S> {

@@ -93,9 +93,9 @@
 //!   per the element's friction area from the scenario's
 //!   `[metrics] friction_area_m2` (all its friction faces together, m²;
 //!   `None` for elements not named there);
-//! - `peak_temperature_<EL>_K`: always `None` — the models have no thermal
-//!   element yet; the column is there so that a sweep's columns stay the
-//!   same when they do.
+//! - `peak_temperature_<EL>_K`: the highest plate-pack temperature over the
+//!   window, in kelvin, for an element with a thermal model
+//!   (`heat_capacity`); `None` for one without.
 
 use super::Results;
 use super::plan::RPM;
@@ -109,6 +109,10 @@ pub const COMMAND_OFF_PA: f64 = 5e3;
 /// off-going elements have opened), s: the lock-up shock and the
 /// driveline's first oscillations.
 pub const POST_SYNC_S: f64 = 0.1;
+
+/// 0 °C in kelvin: pack temperatures are declared and output in °C, the
+/// metric is in K.
+const CELSIUS_TO_KELVIN: f64 = 273.15;
 
 /// Settings of the metrics (the scenario's `[metrics]` table).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -151,7 +155,8 @@ pub struct ElementMetrics {
     /// area).
     #[serde(rename = "peak_specific_power_W_m2")]
     pub peak_specific_power_w_m2: Option<f64>,
-    /// Peak temperature, K: always `None` (no thermal model yet).
+    /// Peak plate-pack temperature over the window, K (`None` without a
+    /// thermal model).
     #[serde(rename = "peak_temperature_K")]
     pub peak_temperature_k: Option<f64>,
 }
@@ -773,7 +778,10 @@ pub fn shift_metrics(results: &Results, options: &MetricOptions) -> Vec<ShiftMet
                     energy_j: energy,
                     specific_energy_j_m2: area.map(|a| energy / a),
                     peak_specific_power_w_m2: area.map(|a| peak_power / a),
-                    peak_temperature_k: None,
+                    peak_temperature_k: e.temperature.map(|c| {
+                        let (_, tw) = window(t, &r.data[c], t_cmd, t_end);
+                        tw.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v)) + CELSIUS_TO_KELVIN
+                    }),
                 }
             })
             .collect();

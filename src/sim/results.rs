@@ -99,6 +99,8 @@ pub struct ElementColumns {
     pub torque: usize,
     /// Dissipated power, W.
     pub power: usize,
+    /// Plate-pack temperature, °C, for an element with a thermal model.
+    pub temperature: Option<usize>,
 }
 
 /// The columns of one gear set.

@@ -1219,6 +1219,7 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
                 friction_coefficient: output(e.mu),
                 torque: output(e.torque),
                 power: output(e.power),
+                temperature: e.temperature.map(output),
             })
             .collect(),
         gear_sets: info
