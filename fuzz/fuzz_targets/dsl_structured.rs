@@ -61,6 +61,8 @@ fn lit(v: f64) -> String {
 #[derive(Arbitrary, Debug)]
 struct MemberDecl {
     output: bool,
+    /// A fixed member (only between the input and the last member).
+    fixed: bool,
     inertia: Num,
 }
 
@@ -74,6 +76,8 @@ struct GearSetDecl {
     teeth_ring: u8,
     stiffness: Option<Num>,
     damping: Option<Num>,
+    efficiency: Option<Num>,
+    loss_band: Option<Num>,
 }
 
 #[derive(Arbitrary, Debug)]
@@ -101,6 +105,12 @@ struct ElementDecl {
     valve_lag: Option<Num>,
     max_pressure: Option<Num>,
     sigma1: Option<Num>,
+    drag: Option<Num>,
+    drag_fade: Option<Num>,
+    heat_capacity: Option<Num>,
+    cooling: Option<Num>,
+    oil_temperature: Option<Num>,
+    mu_temperature: Option<Num>,
 }
 
 #[derive(Arbitrary, Debug)]
@@ -149,10 +159,14 @@ impl Gearbox {
         let nm = self.members.len().clamp(3, MAX_MEMBERS);
         let member = |i: u8| format!("m{}", i as usize % nm);
         for i in 0..nm {
-            let (output, inertia) = match self.members.get(i) {
-                Some(m) => (m.output, m.inertia.render()),
-                None => (false, "0.1".into()),
+            let (output, fixed, inertia) = match self.members.get(i) {
+                Some(m) => (m.output, m.fixed, m.inertia.render()),
+                None => (false, false, "0.1".into()),
             };
+            if fixed && i > 0 && i < nm - 1 && !output {
+                let _ = writeln!(s, "fixed member m{i};");
+                continue;
+            }
             let role = if i == 0 {
                 "input "
             } else if output || i == nm - 1 {
@@ -190,6 +204,12 @@ impl Gearbox {
             if let Some(d) = g.damping {
                 let _ = write!(s, ", damping: {}", d.render());
             }
+            if let Some(e) = g.efficiency {
+                let _ = write!(s, ", efficiency: {}", e.render());
+            }
+            if let Some(b) = g.loss_band {
+                let _ = write!(s, ", loss_band: {}", b.render());
+            }
             s.push_str(" }\n");
         }
         let nf = self.frictions.len().clamp(1, 3);
@@ -226,6 +246,12 @@ impl Gearbox {
                 ("valve_lag", e.valve_lag),
                 ("max_pressure", e.max_pressure),
                 ("sigma1", e.sigma1),
+                ("drag", e.drag),
+                ("drag_fade", e.drag_fade),
+                ("heat_capacity", e.heat_capacity),
+                ("cooling", e.cooling),
+                ("oil_temperature", e.oil_temperature),
+                ("mu_temperature", e.mu_temperature),
             ] {
                 if let Some(v) = v {
                     let _ = write!(s, ", {key}: {}", v.render());
