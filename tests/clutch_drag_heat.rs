@@ -285,3 +285,32 @@ fn shift_metrics_report_the_peak_pack_temperature() {
         "the on-coming elements heat up in their shifts"
     );
 }
+
+/// Drag, fade speed, heat capacity and cooling set at run time are checked
+/// before the run.
+#[test]
+fn drag_and_heat_parameters_set_at_run_time_are_checked() {
+    let source = model(", drag: 0.05, drag_fade: 150, heat_capacity: 300, cooling: 5");
+    for (name, value, words) in [
+        ("d_drag_C", -1.0, "finite and >= 0"),
+        ("w_fade_C", 0.0, "finite and > 0"),
+        ("C_th_C", 0.0, "finite and > 0"),
+        ("h_th_C", -2.0, "finite and >= 0"),
+    ] {
+        let mut m = orrery::compiler::compile_str(&source).unwrap().model();
+        let id = m
+            .description()
+            .params
+            .iter()
+            .position(|p| p.name == name)
+            .expect(name);
+        m.set_param(orrery::runtime::model::ParamId(id as u32), value);
+        let scenario = Scenario::from_toml("coast.toml", &coast(0.1)).unwrap();
+        let e = simulate(&m, &scenario, &mut |_| {}).expect_err("refused");
+        let text = e.to_string();
+        assert!(
+            text.contains(&format!("parameter `{name}`")) && text.contains(words),
+            "{text}"
+        );
+    }
+}

@@ -361,3 +361,30 @@ fn generated_lossy_model_reaches_the_closed_form_like_the_interpreted_one() {
         }
     }
 }
+
+/// η0 and the band set at run time are checked before the run like every
+/// parameter with a role: η0 in (0, 1] (0 divides by zero, above 1 the set
+/// would make power), the band > 0.
+#[test]
+fn efficiencies_set_at_run_time_are_checked() {
+    let (_, source, _) = cases().into_iter().next().unwrap();
+    for (name, value, words) in [
+        ("eta0_g", 1.2, "finite and in (0, 1]"),
+        ("eta0_g", 0.0, "finite and in (0, 1]"),
+        ("P_th_g", 0.0, "finite and > 0"),
+    ] {
+        let mut model = orrery::compiler::compile_str(&source).unwrap().model();
+        let d = model.description();
+        let id = d.params.iter().position(|p| p.name == name).expect(name);
+        let id = orrery::runtime::model::ParamId(id as u32);
+        drop(d);
+        model.set_param(id, value);
+        let scenario = Scenario::from_toml("steady.toml", &steady("1", 0.1)).unwrap();
+        let e = simulate(&model, &scenario, &mut |_| {}).expect_err("refused");
+        let text = e.to_string();
+        assert!(
+            text.contains(&format!("parameter `{name}`")) && text.contains(words),
+            "{text}"
+        );
+    }
+}

@@ -701,6 +701,13 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
         let i = u(x.0);
         quote!(model::ParamId(#i))
     };
+    let optional_param = |x: Option<model_id::ParamId>| match x {
+        Some(x) => {
+            let i = u(x.0);
+            quote!(Some(model::ParamId(#i)))
+        }
+        None => quote!(None),
+    };
     let member_id = |x: model_id::MemberId| {
         let i = u(x.0);
         quote!(model::MemberId(#i))
@@ -795,10 +802,11 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
         let dw = output_id(g.discrepancy);
         let torques = g.torques.map(output_id);
         let powers = g.powers.map(output_id);
+        let (eta, band) = (optional_param(g.efficiency), optional_param(g.loss_band));
         quote!(model::GearSet {
             name: #n, kind: #kind, ports: [#(#ports),*], compliant_port: #cp, twist: #twist,
             ratio: #k, stiffness: #c, damping: #dd, discrepancy: #dw,
-            torques: [#(#torques),*], powers: [#(#powers),*],
+            torques: [#(#torques),*], powers: [#(#powers),*], efficiency: #eta, loss_band: #band,
         })
     });
     let shift_elements = d.shift_elements.iter().map(|e| {
@@ -829,6 +837,12 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
         );
         let (start, len) = (u(e.friction_curve.start), u(e.friction_curve.len));
         let fc = quote!(model::Knots { start: #start, len: #len });
+        let (drag, fade, capacity, cooling) = (
+            optional_param(e.drag),
+            optional_param(e.drag_fade),
+            optional_param(e.heat_capacity),
+            optional_param(e.cooling),
+        );
         let temperature = match e.temperature {
             Some(o) => {
                 let o = output_id(o);
@@ -841,6 +855,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
             bristle: #bristle, slip: #slip, clamp_force: #clamp, friction_coefficient: #mu,
             torque: #torque, power: #power, piston: #piston, spring: #spring, radius: #radius,
             faces: #faces, sigma0: #sigma0, friction_curve: #fc, temperature: #temperature,
+            drag: #drag, drag_fade: #fade, heat_capacity: #capacity, cooling: #cooling,
         })
     });
     let gears = d.gears.iter().map(|g| {

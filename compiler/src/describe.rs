@@ -219,6 +219,8 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             discrepancy: out(gh.discrepancy),
             torques: gh.torques.map(out),
             powers: gh.powers.map(out),
+            efficiency: gh.losses.map(|(eta, _)| par(eta)),
+            loss_band: gh.losses.map(|(_, band)| par(band)),
         })
         .collect();
     // One run of knots per friction material, shared by its elements.
@@ -258,6 +260,10 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             sigma0: par(sh.sigma0),
             friction_curve: material[s.friction],
             temperature: sh.temperature.map(|(_, local)| out(local)),
+            drag: sh.drag_params.0.map(par),
+            drag_fade: sh.drag_params.1.map(par),
+            heat_capacity: sh.thermal_params.map(|(c, _)| par(c)),
+            cooling: sh.thermal_params.map(|(_, h)| par(h)),
         })
         .collect();
     let gears = topo

@@ -220,6 +220,8 @@ pub struct GearSetHandles {
     pub powers: [usize; 3],
     /// Local of the meshing loss power, for a set with losses.
     pub mesh_loss: Option<usize>,
+    /// Parameters η0 and P_th, for a set with losses.
+    pub losses: Option<(usize, usize)>,
 }
 
 /// A clutch's or brake's input, states, parameters and outputs.
@@ -230,6 +232,10 @@ pub struct ShiftHandles {
     /// State of the temperature rise and local of the pack temperature, for
     /// an element with a thermal model.
     pub temperature: Option<(usize, usize)>,
+    /// Parameters of the drag and its fade speed, where declared.
+    pub drag_params: (Option<usize>, Option<usize>),
+    /// Parameters C and h of the thermal model, where declared.
+    pub thermal_params: Option<(usize, usize)>,
     /// Input index of the pressure command.
     pub command: usize,
     /// State index of the booster pressure.
@@ -702,7 +708,8 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
                         [na, nb, n[2]]
                     }
                 };
-                (lossy, Some(()))
+                let params = (b.param_index(eta), b.param_index(band));
+                (lossy, Some(params))
             }
         };
         let mut torques = [0; 3];
@@ -729,7 +736,7 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
         // The loss: what the members put into the set, −ΣT·ω, less what its
         // spring stores and its damper takes, T_comp·Δω (the lossless set's
         // net power is exactly −T_comp·Δω).
-        let mesh_loss = mesh.map(|()| {
+        let mesh_loss = mesh.map(|_| {
             let omegas = [wa, wb, wc];
             let mut flows = Vec::with_capacity(4);
             for port in 0..3 {
@@ -750,6 +757,7 @@ fn gear_sets(b: &mut Builder, topo: &Topology) {
         });
         b.h.gear_sets.push(GearSetHandles {
             mesh_loss,
+            losses: mesh,
             twist: theta_i,
             ratio: b.param_index(k),
             stiffness: b.param_index(c),
@@ -936,6 +944,7 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
             (rise_i, rise, capacity, cooling, oil)
         });
         // Oil-film drag while slipping: d·ω / (1 + (ω/ω_f)²).
+        let mut drag_params = (None, None);
         let drag = se.drag.map(|drag| {
             let d = b.param(
                 format!("d_drag_{}", se.name),
@@ -943,6 +952,7 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
                 "N·m·s/rad",
                 format!("viscous drag of `{}` while it slips", se.name),
             );
+            drag_params.0 = Some(b.param_index(d));
             let mut td = b.g.mul(d, slip);
             if let Some(fade) = drag.fade {
                 let wf = b.param(
@@ -951,6 +961,7 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
                     "rad/s",
                     format!("slip speed above which the drag of `{}` falls", se.name),
                 );
+                drag_params.1 = Some(b.param_index(wf));
                 let x = b.g.div(slip, wf);
                 let x2 = b.g.powi(x, 2);
                 let one = b.c(1.0);
@@ -977,6 +988,8 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
         let ti = b.index_of(t);
         // C·dΔT/dt = T·ω_slip − h·ΔT: all the element dissipates heats the
         // pack, the oil takes h·ΔT.
+        let thermal_params = thermal
+            .map(|(_, _, capacity, cooling, _)| (b.param_index(capacity), b.param_index(cooling)));
         let temperature = thermal.map(|(rise_i, rise, capacity, cooling, oil)| {
             let heat = b.g.mul(t, slip);
             let loss = b.g.mul(cooling, rise);
@@ -995,6 +1008,8 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
         b.h.shift_elements.push(ShiftHandles {
             drag,
             temperature,
+            drag_params,
+            thermal_params,
             command: pressure_inputs[ei],
             pressure: p_i,
             bristle: z_i,

@@ -194,6 +194,10 @@ pub struct GearSet<S> {
     pub torques: [OutputId; 3],
     /// Powers delivered to the sun, carrier and ring members (T·ω).
     pub powers: [OutputId; 3],
+    /// Basic meshing efficiency η0, for a set with losses.
+    pub efficiency: Option<ParamId>,
+    /// Relative-power band of its loss switch, for a set with losses.
+    pub loss_band: Option<ParamId>,
 }
 
 /// A set of shift elements (at most 64 in a model), as in a gear's row of
@@ -290,6 +294,14 @@ pub struct ShiftElement<S> {
     pub friction_curve: Knots,
     /// Plate-pack temperature, °C, for an element with a thermal model.
     pub temperature: Option<OutputId>,
+    /// Oil-film drag coefficient d, where declared.
+    pub drag: Option<ParamId>,
+    /// The drag's fade speed, where declared.
+    pub drag_fade: Option<ParamId>,
+    /// Heat capacity of the plate pack, for an element with a thermal model.
+    pub heat_capacity: Option<ParamId>,
+    /// Its heat transfer to the oil, for an element with a thermal model.
+    pub cooling: Option<ParamId>,
 }
 
 impl<S> ShiftElement<S> {
@@ -544,6 +556,9 @@ pub enum Bound {
     Positive,
     /// Finite and in [0, 1]: the throttle (a fraction of full load).
     UnitInterval,
+    /// Finite and in (0, 1]: an efficiency (0 would divide by zero, above 1
+    /// a gear set would make power).
+    Efficiency,
 }
 
 impl Bound {
@@ -555,6 +570,7 @@ impl Bound {
                 Bound::NonNegative => v >= 0.0,
                 Bound::Positive => v > 0.0,
                 Bound::UnitInterval => (0.0..=1.0).contains(&v),
+                Bound::Efficiency => v > 0.0 && v <= 1.0,
             }
     }
 
@@ -565,6 +581,7 @@ impl Bound {
             Bound::NonNegative => "finite and >= 0",
             Bound::Positive => "finite and > 0",
             Bound::UnitInterval => "finite and in [0, 1]",
+            Bound::Efficiency => "finite and in (0, 1]",
         }
     }
 }
@@ -594,11 +611,23 @@ impl<S> Description<'_, S> {
                     || v.shafts.iter().any(|s| s.stiffness == p || s.ratio == p)
                     || v.wheels.iter().any(|w| w.inertia == p || w.radius == p)
             });
+        if self.gear_sets.iter().any(|g| g.efficiency == Some(p)) {
+            return Bound::Efficiency;
+        }
+        let positive = positive
+            || self.gear_sets.iter().any(|g| g.loss_band == Some(p))
+            || self
+                .shift_elements
+                .iter()
+                .any(|e| e.drag_fade == Some(p) || e.heat_capacity == Some(p));
         if positive {
             return Bound::Positive;
         }
         let non_negative = self.gear_sets.iter().any(|g| g.damping == p)
-            || self.shift_elements.iter().any(|e| e.spring == p)
+            || self
+                .shift_elements
+                .iter()
+                .any(|e| e.spring == p || e.drag == Some(p) || e.cooling == Some(p))
             || self.rig_loads.iter().any(|l| l.viscous == p);
         if non_negative {
             Bound::NonNegative
