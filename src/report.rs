@@ -8,7 +8,9 @@
 //! (kinematics, statics: system (2) with J·ω̇ = 0) live in
 //! [`orrery_compiler::analysis`]; this module only names their results.
 
-use orrery_compiler::analysis::{MeshFlow, efficiency, kinematics, ratio_table, statics};
+use orrery_compiler::analysis::{
+    GearKinematics, MeshFlow, efficiency, kinematics, ratio_table, statics,
+};
 use orrery_compiler::topology::{GearData, Topology};
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
@@ -204,14 +206,9 @@ impl EfficiencyTable {
 
 fn gear_efficiency(topo: &Topology, name: &str, engaged: &[usize]) -> GearEfficiencyRow {
     let eff = efficiency(topo, engaged);
-    let note = eff.is_none().then(|| {
-        let kin = kinematics(topo, engaged);
-        if kin.dof != 1 {
-            format!("{} degrees of freedom (expected 1)", kin.dof)
-        } else {
-            "no unique static equilibrium (input or output held)".to_string()
-        }
-    });
+    let note = eff
+        .is_none()
+        .then(|| no_equilibrium(&kinematics(topo, engaged)));
     let sets = eff.as_ref().map_or_else(Vec::new, |e| {
         topo.gearsets
             .iter()
@@ -253,17 +250,34 @@ pub fn element_names(topo: &Topology, elements: &[usize]) -> Vec<String> {
         .collect()
 }
 
+/// Why a gear has no statics (and so no efficiency).
+fn no_equilibrium(kin: &GearKinematics) -> String {
+    if kin.dof != 1 {
+        format!("{} degrees of freedom (expected 1)", kin.dof)
+    } else {
+        "no unique static equilibrium (input or output held)".to_string()
+    }
+}
+
+/// The error of a per-gear analysis on a model without a shift matrix
+/// (`orrery statics`/`efficiency` and their Python methods); `origin` names
+/// the file or built-in model.
+pub fn require_shift_matrix(origin: &str, topo: &Topology) -> Result<(), String> {
+    if topo.gears.is_empty() {
+        Err(format!(
+            "{origin}: model `{}` has no shift matrix (`gears {{ … }}`)",
+            topo.name
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// The statics of one combination of engaged elements.
 fn gear_statics(topo: &Topology, name: &str, engaged: &[usize]) -> GearStatics {
     let kin = kinematics(topo, engaged);
     let st = statics(topo, engaged);
-    let note = st.is_none().then(|| {
-        if kin.dof != 1 {
-            format!("{} degrees of freedom (expected 1)", kin.dof)
-        } else {
-            "no unique static equilibrium (input or output held)".to_string()
-        }
-    });
+    let note = st.is_none().then(|| no_equilibrium(&kin));
     let fixed = st.as_ref().map_or_else(Vec::new, |st| {
         st.fixed_torques
             .iter()

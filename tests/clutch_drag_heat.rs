@@ -11,6 +11,8 @@
 //! Then the energy audit with drag and heat, the Jacobian against central
 //! differences with every option on, and the errors.
 
+mod common;
+
 use orrery::runtime::Model;
 use orrery::sim::{Results, Scenario, energy_audit, simulate};
 
@@ -193,25 +195,14 @@ fn jacobian_matches_central_differences_with_every_option() {
             .collect();
         let u = vec![0.7, 8e5];
         let du = vec![0.0; 2];
-        let mut jac = vec![0.0; n * n];
-        m.jacobian(0.1, &x, &u, &du, &mut jac);
-        for j in 0..n {
-            let h = 1e-6 * x[j].abs().max(1e-3);
-            let (mut xp, mut xm) = (x.clone(), x.clone());
-            xp[j] += h;
-            xm[j] -= h;
-            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-            m.rhs(0.1, &xp, &u, &du, &mut fp);
-            m.rhs(0.1, &xm, &u, &du, &mut fm);
-            for i in 0..n {
-                let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let a = jac[i * n + j];
-                assert!(
-                    (fd - a).abs() <= 1e-6 * (1.0 + a.abs().max(fd.abs())),
-                    "∂f{i}/∂x{j}: analytic {a}, central difference {fd}"
-                );
-            }
-        }
+        let _ = common::assert_jacobian_matches_central_differences(
+            &m,
+            0.1,
+            &x,
+            &u,
+            &du,
+            &format!("slip sign {slip_sign}"),
+        );
     }
 }
 

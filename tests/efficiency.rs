@@ -17,6 +17,8 @@
 //! the mesh channel; the Jacobian against central differences inside the
 //! switching band.
 
+mod common;
+
 use assert_cmd::Command;
 use orrery::compiler::analysis::efficiency;
 use orrery::runtime::Model;
@@ -275,25 +277,7 @@ fn jacobian_matches_central_differences_in_the_band() {
             p_rel.abs() < 5000.0 && p_rel.abs() > 100.0,
             "{held}: P_rel = {p_rel} W, not in the band"
         );
-        let mut jac = vec![0.0; n * n];
-        model.jacobian(0.1, &x, &u, &du, &mut jac);
-        for j in 0..n {
-            let h = 1e-6 * x[j].abs().max(1e-3);
-            let (mut xp, mut xm) = (x.clone(), x.clone());
-            xp[j] += h;
-            xm[j] -= h;
-            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-            model.rhs(0.1, &xp, &u, &du, &mut fp);
-            model.rhs(0.1, &xm, &u, &du, &mut fm);
-            for i in 0..n {
-                let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let a = jac[i * n + j];
-                assert!(
-                    (fd - a).abs() <= 1e-6 * (1.0 + a.abs().max(fd.abs())),
-                    "{held}: ∂f{i}/∂x{j}: analytic {a}, central difference {fd}"
-                );
-            }
-        }
+        common::assert_jacobian_matches_central_differences(&model, 0.1, &x, &u, &du, held);
     }
 }
 

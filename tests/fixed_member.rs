@@ -15,6 +15,8 @@
 //! Jacobian against finite differences, a fixed member against the brake it
 //! replaces (the Lepelletier fixture's front sun), and the errors.
 
+mod common;
+
 use orrery::compiler::analysis::{kinematics, statics};
 use orrery::runtime::Model;
 use orrery::sim::{Results, Scenario, energy_audit, simulate};
@@ -175,25 +177,14 @@ fn jacobian_matches_central_differences() {
             .collect();
         let u = vec![0.7, 8e5];
         let du = vec![0.0; 2];
-        let mut jac = vec![0.0; n * n];
-        model.jacobian(0.1, &x, &u, &du, &mut jac);
-        for j in 0..n {
-            let h = 1e-6 * x[j].abs().max(1e-3);
-            let (mut xp, mut xm) = (x.clone(), x.clone());
-            xp[j] += h;
-            xm[j] -= h;
-            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
-            model.rhs(0.1, &xp, &u, &du, &mut fp);
-            model.rhs(0.1, &xm, &u, &du, &mut fm);
-            for i in 0..n {
-                let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let a = jac[i * n + j];
-                assert!(
-                    (fd - a).abs() <= 1e-6 * (1.0 + a.abs().max(fd.abs())),
-                    "{held} fixed: ∂f{i}/∂x{j}: analytic {a}, central difference {fd}"
-                );
-            }
-        }
+        let jac = common::assert_jacobian_matches_central_differences(
+            &model,
+            0.1,
+            &x,
+            &u,
+            &du,
+            &format!("{held} fixed"),
+        );
         // The held member's speed is no function of anything, and nothing
         // depends on it.
         assert!((0..n).all(|j| jac[fixed * n + j] == 0.0));

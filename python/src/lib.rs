@@ -17,7 +17,7 @@
 //! keep running).
 
 use orrery::catalog::{self, WithModel};
-use orrery::report::{EfficiencyTable, RatioTable, StaticsTable};
+use orrery::report::{EfficiencyTable, RatioTable, StaticsTable, require_shift_matrix};
 use orrery::sim::scenario::{BUILT_IN as BUILT_IN_SCENARIOS, RUN_UP};
 use orrery::sim::{EnergyAudit, Results, Scenario, SimError, energy_audit, simulate};
 use orrery::sweep::drive::{self, Batching};
@@ -262,12 +262,7 @@ impl NativeModel {
     fn statics_json(&self) -> PyResult<String> {
         let model = self.model()?;
         let topo = &model.compiled.topology;
-        if topo.gears.is_empty() {
-            return Err(value_error(format!(
-                "{}: model `{}` has no shift matrix (`gears {{ … }}`)",
-                model.origin, topo.name
-            )));
-        }
+        require_shift_matrix(&model.origin, topo).map_err(value_error)?;
         to_json(&StaticsTable::of(topo))
     }
 
@@ -276,12 +271,7 @@ impl NativeModel {
     fn efficiency_json(&self) -> PyResult<String> {
         let model = self.model()?;
         let topo = &model.compiled.topology;
-        if topo.gears.is_empty() {
-            return Err(value_error(format!(
-                "{}: model `{}` has no shift matrix (`gears {{ … }}`)",
-                model.origin, topo.name
-            )));
-        }
+        require_shift_matrix(&model.origin, topo).map_err(value_error)?;
         to_json(&EfficiencyTable::of(topo, &topo.gears))
     }
 

@@ -65,3 +65,38 @@ pub fn random_point<S: AsRef<str>>(
     }
     (x, u, du)
 }
+
+/// Asserts that every entry of `model`'s analytic Jacobian at (t, x, u, du)
+/// matches central differences (step 1e-6 of each state's magnitude) to 1e-6
+/// relative; returns the Jacobian (row-major) for further checks. `what`
+/// names the case in the failure message.
+pub fn assert_jacobian_matches_central_differences(
+    model: &impl orrery::runtime::Model,
+    t: f64,
+    x: &[f64],
+    u: &[f64],
+    du: &[f64],
+    what: &str,
+) -> Vec<f64> {
+    let n = x.len();
+    let mut jac = vec![0.0; n * n];
+    model.jacobian(t, x, u, du, &mut jac);
+    for j in 0..n {
+        let h = 1e-6 * x[j].abs().max(1e-3);
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[j] += h;
+        xm[j] -= h;
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        model.rhs(t, &xp, u, du, &mut fp);
+        model.rhs(t, &xm, u, du, &mut fm);
+        for i in 0..n {
+            let fd = (fp[i] - fm[i]) / (2.0 * h);
+            let a = jac[i * n + j];
+            assert!(
+                (fd - a).abs() <= 1e-6 * (1.0 + a.abs().max(fd.abs())),
+                "{what}: ∂f{i}/∂x{j}: analytic {a}, central difference {fd}"
+            );
+        }
+    }
+    jac
+}

@@ -6,18 +6,13 @@ use super::{find_gear, fmt_ratio, to_json};
 use crate::cli::CliError;
 use crate::cli::args::EfficiencyArgs;
 use crate::cli::{model, output};
-use orrery::report::{EfficiencyTable, GearEfficiencyRow};
+use orrery::report::{EfficiencyTable, GearEfficiencyRow, require_shift_matrix};
 
 /// Runs the command.
 pub fn run(args: &EfficiencyArgs) -> Result<(), CliError> {
     let model = model::load(&args.model)?;
     let topo = &model.compiled.topology;
-    if topo.gears.is_empty() {
-        return Err(CliError::new(format!(
-            "{}: model `{}` has no shift matrix (`gears {{ … }}`)",
-            model.origin, topo.name
-        )));
-    }
+    require_shift_matrix(&model.origin, topo).map_err(CliError::new)?;
     let table = match &args.gear {
         Some(name) => EfficiencyTable::of(topo, [find_gear(topo, name)?]),
         None => EfficiencyTable::of(topo, &topo.gears),

@@ -8,18 +8,13 @@ use crate::cli::args::StaticsArgs;
 use crate::cli::{model, output};
 use orrery::compiler::ast::MemberRole;
 use orrery::compiler::topology::Topology;
-use orrery::report::{GearStatics, StaticsTable};
+use orrery::report::{GearStatics, StaticsTable, require_shift_matrix};
 
 /// Runs the command.
 pub fn run(args: &StaticsArgs) -> Result<(), CliError> {
     let model = model::load(&args.model)?;
     let topo = &model.compiled.topology;
-    if topo.gears.is_empty() {
-        return Err(CliError::new(format!(
-            "{}: model `{}` has no shift matrix (`gears {{ … }}`)",
-            model.origin, topo.name
-        )));
-    }
+    require_shift_matrix(&model.origin, topo).map_err(CliError::new)?;
     let table = StaticsTable::of(topo);
     if args.json {
         return output::stdout(&to_json(&table)?);
