@@ -9,7 +9,8 @@
 //! [`orrery_compiler::analysis`]; this module only names their results.
 
 use orrery_compiler::analysis::{
-    GearKinematics, MeshFlow, efficiency, kinematics, ratio_table, statics,
+    FreewheelMode, GearKinematics, MeshFlow, efficiency, freewheel_modes, kinematics, ratio_table,
+    statics,
 };
 use orrery_compiler::topology::{GearData, Topology};
 use serde::Serialize;
@@ -52,6 +53,50 @@ pub struct RatioRow {
     pub dof: usize,
     /// Engaged elements that carry no torque in this gear.
     pub idle: Vec<String>,
+    /// What every freewheel does in this gear (empty without freewheels).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub freewheels: Vec<FreewheelNote>,
+}
+
+/// What one freewheel does in one gear ([`FreewheelMode`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FreewheelNote {
+    /// The freewheel's name.
+    pub name: String,
+    /// `carries`, `overruns in drive`, `idle`, `overruns`, `would lock`,
+    /// `still` or `undecided`.
+    pub mode: &'static str,
+    /// Its torque per unit input torque (`carries`, `overruns in drive`) or
+    /// its slip in the locking frame per unit input speed (`overruns`,
+    /// `would lock`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
+    /// The same as one phrase, for tables.
+    pub text: String,
+}
+
+/// The freewheel notes of the gear engaging `engaged`.
+pub fn freewheel_notes(topo: &Topology, engaged: &[usize]) -> Vec<FreewheelNote> {
+    freewheel_modes(topo, engaged)
+        .into_iter()
+        .map(|(i, mode)| {
+            let (label, value) = match mode {
+                FreewheelMode::Carries(t) => ("carries", Some(t)),
+                FreewheelMode::OverrunsInDrive(t) => ("overruns in drive", Some(t)),
+                FreewheelMode::Idle => ("idle", None),
+                FreewheelMode::Overruns(w) => ("overruns", Some(w)),
+                FreewheelMode::WouldLock(w) => ("would lock", Some(w)),
+                FreewheelMode::Still => ("still", None),
+                FreewheelMode::Undecided => ("undecided", None),
+            };
+            FreewheelNote {
+                name: topo.shift_elements[i].name.clone(),
+                mode: label,
+                value,
+                text: mode.describe(),
+            }
+        })
+        .collect()
 }
 
 /// The ratio table as `orrery ratios --json` prints it: `{"gears": [...]}`.
@@ -67,12 +112,18 @@ impl RatioTable {
     pub fn of(topo: &Topology, all_combinations: bool) -> RatioTable {
         let gears = ratio_table(topo, all_combinations)
             .into_iter()
-            .map(|g| RatioRow {
-                name: g.name,
-                elements: g.elements,
-                ratio: g.ratio.filter(|r| r.is_finite()),
-                dof: g.dof,
-                idle: g.idle,
+            .map(|g| {
+                let engaged: Vec<usize> = (g.elements.iter())
+                    .filter_map(|n| topo.shift_element(n))
+                    .collect();
+                RatioRow {
+                    freewheels: freewheel_notes(topo, &engaged),
+                    name: g.name,
+                    elements: g.elements,
+                    ratio: g.ratio.filter(|r| r.is_finite()),
+                    dof: g.dof,
+                    idle: g.idle,
+                }
             })
             .collect();
         RatioTable { gears }
@@ -117,6 +168,9 @@ pub struct GearStatics {
     /// Why there is no equilibrium, when there is none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+    /// What every freewheel does in this gear (empty without freewheels).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub freewheels: Vec<FreewheelNote>,
 }
 
 /// The statics as `orrery statics --json` prints them.
@@ -317,5 +371,6 @@ fn gear_statics(topo: &Topology, name: &str, engaged: &[usize]) -> GearStatics {
         fixed: OrderedMap(fixed),
         output,
         note,
+        freewheels: freewheel_notes(topo, engaged),
     }
 }

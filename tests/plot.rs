@@ -178,6 +178,7 @@ impl Synth {
             gear,
             engine_torque,
             elements,
+            freewheels: Vec::new(),
             gear_sets,
             gear_ratios: self
                 .gear_ratios

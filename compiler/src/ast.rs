@@ -35,6 +35,8 @@ pub struct Model {
     pub frictions: Vec<FrictionMaterial>,
     /// Clutches and brakes.
     pub shift_elements: Vec<ShiftElement>,
+    /// One-way clutches.
+    pub freewheels: Vec<Freewheel>,
     /// Engines (input-torque sources); the checker allows at most one.
     pub engines: Vec<Engine>,
     /// Viscous loads on members (simple test rigs without a vehicle).
@@ -190,6 +192,33 @@ pub struct ShiftElement {
     pub oil_temperature: Option<Number>,
     /// Relative change of μ per kelvin above the oil temperature, 1/K.
     pub mu_temperature: Option<Number>,
+    /// Span of the whole declaration.
+    pub span: Span,
+}
+
+/// `freewheel NAME on Y { capacity: T }` or `freewheel NAME from X to Y { … }`:
+/// a one-way clutch (sprag). It locks against one direction of relative
+/// rotation of Y (against X or the housing) and overruns in the other,
+/// carrying only its drag torque; no pressure, no command.
+#[derive(Clone, Debug)]
+pub struct Freewheel {
+    /// Doc comments.
+    pub docs: Vec<String>,
+    /// The element's name (`F1`).
+    pub name: Ident,
+    /// Between two members (`from X to Y`) or to the housing (`on Y`).
+    pub kind: ShiftKind,
+    /// Which rotation of Y relative to X (or the housing) it blocks:
+    /// `backward` (the default) or `forward`.
+    pub locks: Option<Ident>,
+    /// Torque it carries at most when locked, N·m.
+    pub capacity: Number,
+    /// Torque it carries while overrunning, N·m (default 0.5).
+    pub drag: Option<Number>,
+    /// Stiffness of the locked sprags, N·m/rad (default 1000·capacity).
+    pub stiffness: Option<Number>,
+    /// Damping of the locked sprags, N·m·s/rad (default: critical).
+    pub damping: Option<Number>,
     /// Span of the whole declaration.
     pub span: Span,
 }

@@ -16,6 +16,11 @@
 //! | `max_pressure` | [`DEFAULT_MAX_PRESSURE`] = 20·10⁵ Pa |
 //! | `sigma1` | critically damped bristle mode: σ1 = 2·√(σ0·J_min/(F_N,max·R_f·n_f)), F_N,max = max_pressure·A_p − F_spr, J_min the smaller inertia of the clutch's two members (the braked member's for a brake) |
 //! | shaft `ratio` | [`DEFAULT_SHAFT_RATIO`] = 1 |
+//! | freewheel `locks` | `backward`: it blocks backward rotation of `to` relative to `from` (or the housing) |
+//! | freewheel `drag` | [`DEFAULT_FREEWHEEL_DRAG`] = 0.5 N·m (at most half the capacity) |
+//! | freewheel `stiffness` | [`DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY`] × capacity (the full capacity at 1 mrad of wind-up) |
+//! | freewheel `damping` | critical for the sprag mode: d = 2·√(c·J), J the smaller inertia of its members (its member's against the housing) |
+//! | freewheel torque band | [`Freewheel::default_band`]: the overrun torque equals the drag to 10⁻⁴ |
 //!
 //! The engine curve's speeds are converted from rpm to rad/s (× 2π/60) and
 //! k = z_ring / z_sun.
@@ -23,8 +28,9 @@
 use crate::ast::{self, Number, ident_name};
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::topology::{
-    Edge, EngineData, FrictionData, GearData, GearSetData, LoadData, MemberData, MemberId, Node,
-    ShaftData, ShiftData, Topology, VehicleData, WheelData,
+    Actuation, DEFAULT_FREEWHEEL_DRAG, DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY, Edge, EngineData,
+    Freewheel, FrictionData, GearData, GearSetData, Hydraulic, LoadData, MemberData, MemberId,
+    Node, ShaftData, ShiftData, Topology, VehicleData, WheelData,
 };
 use petgraph::graph::UnGraph;
 use proc_macro2::Span;
@@ -144,7 +150,10 @@ impl<'a> Checker<'a> {
             names: HashMap::new(),
             members: first_indices(model.members.iter().map(|m| &m.name)),
             frictions: first_indices(model.frictions.iter().map(|f| &f.name)),
-            shifts: first_indices(model.shift_elements.iter().map(|s| &s.name)),
+            shifts: first_indices(
+                (model.shift_elements.iter().map(|s| &s.name))
+                    .chain(model.freewheels.iter().map(|w| &w.name)),
+            ),
             wheels: first_indices(model.wheels.iter().map(|w| &w.name)),
             duplicated: HashSet::new(),
             suggested: HashSet::new(),
@@ -167,6 +176,7 @@ impl<'a> Checker<'a> {
         all.extend(m.gearsets.iter().map(|x| (&x.name, NameKind::GearSet)));
         all.extend(m.frictions.iter().map(|x| (&x.name, NameKind::Friction)));
         all.extend(m.shift_elements.iter().map(|x| (&x.name, NameKind::Shift)));
+        all.extend(m.freewheels.iter().map(|x| (&x.name, NameKind::Shift)));
         all.extend(m.loads.iter().map(|x| (&x.name, NameKind::Load)));
         all.extend(m.shafts.iter().map(|x| (&x.name, NameKind::Shaft)));
         all.extend(m.wheels.iter().map(|x| (&x.name, NameKind::Wheel)));
@@ -308,11 +318,16 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|g| self.check_gearset(g, &members))
             .collect();
-        let shifts: Vec<Option<ShiftData>> = m
+        let mut shifts: Vec<Option<ShiftData>> = m
             .shift_elements
             .iter()
             .map(|s| self.check_shift(s, &members, &frictions))
             .collect();
+        shifts.extend(
+            m.freewheels
+                .iter()
+                .map(|w| self.check_freewheel(w, &members)),
+        );
         let engine = self.check_engine(input);
         let loads: Vec<LoadData> = m.loads.iter().filter_map(|l| self.check_load(l)).collect();
         let wheels = self.check_wheels();
@@ -655,49 +670,7 @@ impl<'a> Checker<'a> {
             ast::ShiftKind::Clutch { .. } => "clutch",
             ast::ShiftKind::Brake { .. } => "brake",
         };
-        let ends = match &s.kind {
-            ast::ShiftKind::Clutch { from, to } => {
-                let (f, t) = (
-                    self.resolve(from, NameKind::Member),
-                    self.resolve(to, NameKind::Member),
-                );
-                if ident_name(from) == ident_name(to) {
-                    self.error(
-                        to.span(),
-                        format!(
-                            "clutch `{name}` cannot act: both ends are member `{}`",
-                            ident_name(to)
-                        ),
-                    );
-                    None
-                } else {
-                    f.zip(t).map(|(f, t)| (Some(f), t))
-                }
-            }
-            ast::ShiftKind::Brake { on } => self.resolve(on, NameKind::Member).map(|t| (None, t)),
-        };
-        let ends = match (&s.kind, ends) {
-            (ast::ShiftKind::Brake { on }, Some((_, t))) if self.is_fixed(t) => {
-                self.error(
-                    on.span(),
-                    format!(
-                        "brake `{name}` acts on fixed member `{}`, which the housing already holds",
-                        ident_name(on)
-                    ),
-                );
-                None
-            }
-            (ast::ShiftKind::Clutch { from, .. }, Some((Some(f), t)))
-                if self.is_fixed(f) && self.is_fixed(t) =>
-            {
-                self.error(
-                    from.span(),
-                    format!("clutch `{name}` joins two fixed members: it can never slip"),
-                );
-                None
-            }
-            (_, ends) => ends,
-        };
+        let ends = self.shift_ends(noun, &name, &s.kind);
         let friction = self.resolve(&s.friction, NameKind::Friction);
         let what = |key: &str| format!("{key} of {noun} `{name}`");
         let plates_ok = self.positive_integer(s.plates, what("plates"));
@@ -805,18 +778,157 @@ impl<'a> Checker<'a> {
             name,
             from,
             to,
-            friction,
-            plates: s.plates.value,
-            radius: s.radius.value,
-            piston: s.piston.value,
-            spring: s.spring.value,
-            valve_lag,
-            max_pressure: max_pressure.unwrap_or(DEFAULT_MAX_PRESSURE),
-            sigma1,
-            drag,
-            thermal,
+            actuation: Actuation::Hydraulic(Hydraulic {
+                friction,
+                plates: s.plates.value,
+                radius: s.radius.value,
+                piston: s.piston.value,
+                spring: s.spring.value,
+                valve_lag,
+                max_pressure: max_pressure.unwrap_or(DEFAULT_MAX_PRESSURE),
+                sigma1,
+                drag,
+                thermal,
+            }),
             docs: s.docs.clone(),
             span: s.span,
+        })
+    }
+
+    /// The ends of a shift element: `(from, to)`, `from = None` for the
+    /// housing. Reports unknown members, both ends on one member and an
+    /// element that a fixed member makes pointless.
+    fn shift_ends(
+        &mut self,
+        noun: &str,
+        name: &str,
+        kind: &ast::ShiftKind,
+    ) -> Option<(Option<MemberId>, MemberId)> {
+        let ends = match kind {
+            ast::ShiftKind::Clutch { from, to } => {
+                let (f, t) = (
+                    self.resolve(from, NameKind::Member),
+                    self.resolve(to, NameKind::Member),
+                );
+                if ident_name(from) == ident_name(to) {
+                    self.error(
+                        to.span(),
+                        format!(
+                            "{noun} `{name}` cannot act: both ends are member `{}`",
+                            ident_name(to)
+                        ),
+                    );
+                    None
+                } else {
+                    f.zip(t).map(|(f, t)| (Some(f), t))
+                }
+            }
+            ast::ShiftKind::Brake { on } => self.resolve(on, NameKind::Member).map(|t| (None, t)),
+        };
+        match (kind, ends) {
+            (ast::ShiftKind::Brake { on }, Some((_, t))) if self.is_fixed(t) => {
+                self.error(
+                    on.span(),
+                    format!(
+                        "{noun} `{name}` acts on fixed member `{}`, which the housing already holds",
+                        ident_name(on)
+                    ),
+                );
+                None
+            }
+            (ast::ShiftKind::Clutch { from, .. }, Some((Some(f), t)))
+                if self.is_fixed(f) && self.is_fixed(t) =>
+            {
+                self.error(
+                    from.span(),
+                    format!("{noun} `{name}` joins two fixed members: it can never slip"),
+                );
+                None
+            }
+            (_, ends) => ends,
+        }
+    }
+
+    /// A one-way clutch: capacity > 0, 0 < drag < capacity, locking
+    /// direction `backward` or `forward`; default stiffness and a critically
+    /// damped sprag mode against the lighter of its members.
+    fn check_freewheel(&mut self, w: &ast::Freewheel, members: &[MemberData]) -> Option<ShiftData> {
+        let name = ident_name(&w.name);
+        let ends = self.shift_ends("freewheel", &name, &w.kind);
+        let what = |key: &str| format!("{key} of freewheel `{name}`");
+        let lock = match &w.locks {
+            None => Some(1.0),
+            Some(d) if ident_name(d) == "backward" => Some(1.0),
+            Some(d) if ident_name(d) == "forward" => Some(-1.0),
+            Some(d) => {
+                self.error(
+                    d.span(),
+                    format!(
+                        "locks of freewheel `{name}` must be `backward` or `forward` (the rotation of `to` it blocks), found `{}`",
+                        ident_name(d)
+                    ),
+                );
+                None
+            }
+        };
+        let capacity_ok = self.positive(w.capacity, what("capacity"));
+        let drag = match w.drag {
+            Some(d) => {
+                let ok = self.positive(d, what("drag"));
+                if ok && capacity_ok && d.value >= w.capacity.value {
+                    self.error(
+                        d.span,
+                        format!(
+                            "drag of freewheel `{name}` must be below its capacity ({} N·m ≥ {} N·m)",
+                            d.value, w.capacity.value
+                        ),
+                    );
+                }
+                d.value
+            }
+            None => DEFAULT_FREEWHEEL_DRAG.min(0.5 * w.capacity.value),
+        };
+        let stiffness = match w.stiffness {
+            Some(c) => {
+                self.positive(c, what("stiffness"));
+                c.value
+            }
+            None => DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY * w.capacity.value,
+        };
+        if let Some(d) = w.damping {
+            self.non_negative(d, what("damping"));
+        }
+        let (from, to) = ends?;
+        let lock = lock?;
+        let damping = match w.damping {
+            Some(d) => d.value,
+            None => {
+                let j = match from {
+                    Some(f) if !self.is_fixed(f) => members[f].inertia.min(members[to].inertia),
+                    _ => members[to].inertia,
+                };
+                let j = if self.is_fixed(to) {
+                    from.map_or(j, |f| members[f].inertia)
+                } else {
+                    j
+                };
+                2.0 * (stiffness.max(0.0) * j).sqrt()
+            }
+        };
+        Some(ShiftData {
+            name,
+            from,
+            to,
+            actuation: Actuation::Freewheel(Freewheel {
+                lock,
+                capacity: w.capacity.value,
+                drag,
+                stiffness,
+                damping,
+                band: Freewheel::default_band(w.capacity.value, drag),
+            }),
+            docs: w.docs.clone(),
+            span: w.span,
         })
     }
 

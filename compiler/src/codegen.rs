@@ -858,6 +858,25 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
             drag: #drag, drag_fade: #fade, heat_capacity: #capacity, cooling: #cooling,
         })
     });
+    let freewheels = d.freewheels.iter().map(|f| {
+        let n = s(&f.name);
+        let from = match f.from {
+            Some(m) => {
+                let m = member_id(m);
+                quote!(Some(#m))
+            }
+            None => quote!(None),
+        };
+        let to = member_id(f.to);
+        let lock = proc_macro2::Literal::f64_suffixed(f.lock);
+        let windup = state_id(f.windup);
+        let (slip, torque, power) = (output_id(f.slip), output_id(f.torque), output_id(f.power));
+        let (c, cap) = (param_id(f.stiffness), param_id(f.capacity));
+        quote!(model::Freewheel {
+            name: #n, from: #from, to: #to, lock: #lock, windup: #windup, slip: #slip,
+            torque: #torque, power: #power, stiffness: #c, capacity: #cap,
+        })
+    });
     let gears = d.gears.iter().map(|g| {
         let n = s(&g.name);
         let bits = proc_macro2::Literal::u64_unsuffixed(g.elements.0);
@@ -937,6 +956,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
             members: &[#(#members),*],
             gear_sets: &[#(#gear_sets),*],
             shift_elements: &[#(#shift_elements),*],
+            freewheels: &[#(#freewheels),*],
             knots: #knots,
             gears: &[#(#gears),*],
             input_member: #input_member,

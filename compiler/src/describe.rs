@@ -9,9 +9,9 @@
 use crate::Compiled;
 use crate::ast;
 use orrery_runtime::model::{
-    Audit, Description, ElementId, ElementSet, Engine, Gear, GearSet, GearSetKind, InputId,
-    InputKind, Knots, Member, MemberId, MemberRole, OutputId, OutputKind, ParamId, Parameter,
-    RigLoad, Shaft, ShiftElement, StateId, StateKind, Variable, Vehicle, Wheel,
+    Audit, Description, ElementId, ElementSet, Engine, Freewheel, Gear, GearSet, GearSetKind,
+    InputId, InputKind, Knots, Member, MemberId, MemberRole, OutputId, OutputKind, ParamId,
+    Parameter, RigLoad, Shaft, ShiftElement, StateId, StateKind, Variable, Vehicle, Wheel,
 };
 
 /// A [`Description`] that owns its text and lists (what
@@ -36,6 +36,8 @@ pub struct OwnedDescription {
     pub gear_sets: Vec<GearSet<String>>,
     /// Clutches and brakes.
     pub shift_elements: Vec<ShiftElement<String>>,
+    /// One-way clutches.
+    pub freewheels: Vec<Freewheel<String>>,
     /// The knots of the elements' friction curves.
     pub knots: Vec<(f64, f64)>,
     /// The shift matrix.
@@ -97,6 +99,7 @@ impl OwnedDescription {
             members: &self.members,
             gear_sets: &self.gear_sets,
             shift_elements: &self.shift_elements,
+            freewheels: &self.freewheels,
             knots: &self.knots,
             gears: &self.gears,
             input_member: self.input_member,
@@ -241,7 +244,8 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
         .shift_elements
         .iter()
         .zip(&h.shift_elements)
-        .map(|(s, sh)| ShiftElement {
+        .filter_map(|(s, sh)| s.hydraulic().map(|hy| (s, hy, sh)))
+        .map(|(s, hy, sh)| ShiftElement {
             name: s.name.clone(),
             from: s.from.map(mem),
             to: mem(s.to),
@@ -258,7 +262,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             radius: par(sh.radius),
             faces: par(sh.faces),
             sigma0: par(sh.sigma0),
-            friction_curve: material[s.friction],
+            friction_curve: material[hy.friction],
             temperature: sh.temperature.map(|(_, local)| out(local)),
             drag: sh.drag_params.0.map(par),
             drag_fade: sh.drag_params.1.map(par),
@@ -266,14 +270,35 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             cooling: sh.thermal_params.map(|(_, h)| par(h)),
         })
         .collect();
+    let freewheels = topo
+        .shift_elements
+        .iter()
+        .filter_map(|s| s.freewheel().map(|f| (s, f)))
+        .zip(&h.freewheels)
+        .map(|((s, f), fh)| Freewheel {
+            name: s.name.clone(),
+            from: s.from.map(mem),
+            to: mem(s.to),
+            lock: f.lock,
+            windup: st(fh.windup),
+            slip: out(fh.slip),
+            torque: out(fh.torque),
+            power: out(fh.power),
+            stiffness: par(fh.stiffness),
+            capacity: par(fh.capacity),
+        })
+        .collect();
     let gears = topo
         .gears
         .iter()
         .map(|g| Gear {
             name: g.name.clone(),
+            // A freewheel needs no command: the gear's set is its
+            // pressure-fed elements (which come first in the topology).
             elements: g
                 .elements
                 .iter()
+                .filter(|&&e| topo.shift_elements[e].hydraulic().is_some())
                 .fold(ElementSet::EMPTY, |set, &e| set.with(ElementId(id(e)))),
         })
         .collect();
@@ -360,6 +385,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
         output_members: topo.outputs.iter().map(|&m| mem(m)).collect(),
         engine,
         rig_loads,
+        freewheels,
         vehicle,
         audit,
         jacobian_pattern,

@@ -10,6 +10,9 @@
 //!   ż = ω_slip − σ0·|ω_slip|/μ_fs(|ω_slip|)·z, μ_f = σ0·z + σ1·ż,
 //!   F_N = max(p·A_p − F_spr, 0), T_FC = F_N·μ_f·R_f·n_f, with the pressure
 //!   following its command through a first-order valve lag;
+//! * each freewheel is a LuGre-type link in torque units whose saturation
+//!   level is its capacity when loaded in the locking direction and its
+//!   overrun drag when not (no command, no events);
 //! * each member obeys J·ω̇ = ΣT (system (2));
 //! * the load side: compliant shafts with final drive, wheels with a
 //!   magic-formula tire, and the vehicle body with longitudinal load transfer.
@@ -22,7 +25,7 @@
 
 use crate::ast::MemberRole;
 use crate::symbolic::{Expr, ExprGraph, Symbol, Table};
-use crate::topology::{MemberId, Topology};
+use crate::topology::{Actuation, MemberId, Topology};
 
 /// What a state variable is: the runtime's own enum (one word per concept
 /// from the compiler to every consumer of a model description).
@@ -174,8 +177,10 @@ pub struct Handles {
     pub members: Vec<MemberHandles>,
     /// Per gear set.
     pub gear_sets: Vec<GearSetHandles>,
-    /// Per shift element.
+    /// Per clutch and brake (the hydraulic shift elements).
     pub shift_elements: Vec<ShiftHandles>,
+    /// Per freewheel, in topology order.
+    pub freewheels: Vec<FreewheelHandles>,
     /// The engine's throttle input and torque local.
     pub engine: Option<EngineHandles>,
     /// Per viscous load.
@@ -262,6 +267,25 @@ pub struct ShiftHandles {
     pub faces: usize,
     /// σ0 parameter.
     pub sigma0: usize,
+}
+
+/// A freewheel's state, outputs and capacity.
+#[derive(Clone, Copy, Debug)]
+pub struct FreewheelHandles {
+    /// State index of the sprag wind-up z.
+    pub windup: usize,
+    /// Local of the slip in the locking direction.
+    pub slip: usize,
+    /// Local of the torque limit g.
+    pub limit: usize,
+    /// Local of the torque (in the locking frame).
+    pub torque: usize,
+    /// Local of the power it absorbs, T·ω_lock.
+    pub power: usize,
+    /// Stiffness parameter.
+    pub stiffness: usize,
+    /// Capacity parameter.
+    pub capacity: usize,
 }
 
 /// The engine's input and output.
@@ -458,6 +482,7 @@ pub fn derive(topo: &Topology) -> Equations {
     engine(&mut b, topo, throttle_input);
     gear_sets(&mut b, topo);
     shift_elements(&mut b, topo, &pressure_inputs);
+    freewheels(&mut b, topo);
     loads(&mut b, topo);
     load_side(&mut b, topo);
     balances_and_powers(b, topo, throttle_input)
@@ -528,6 +553,7 @@ fn inputs(b: &mut Builder, topo: &Topology) -> (Option<usize>, Vec<usize>) {
     let pressure_inputs: Vec<usize> = topo
         .shift_elements
         .iter()
+        .filter(|s| s.hydraulic().is_some())
         .map(|s| {
             b.input(
                 format!("p_cmd_{}", s.name),
@@ -781,8 +807,13 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
             b.g.add_table(Table::new(format!("mu_{}", fr.name), xs, ys))
         })
         .collect();
+    // The hydraulic elements come first in the topology, so `ei` is also
+    // the index of their pressure input.
     for (ei, se) in topo.shift_elements.iter().enumerate() {
-        let fr = &topo.frictions[se.friction];
+        let Some(hy) = se.hydraulic() else {
+            continue;
+        };
+        let fr = &topo.frictions[hy.friction];
         let (z_i, z) = b.state(
             format!("z_{}", se.name),
             format!("z_{}", se.name),
@@ -805,37 +836,37 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
         );
         let sigma1 = b.param(
             format!("sigma1_{}", se.name),
-            se.sigma1,
+            hy.sigma1,
             "s/rad",
             format!("LuGre damping of `{}`", se.name),
         );
         let area = b.param(
             format!("A_{}", se.name),
-            se.piston,
+            hy.piston,
             "m²",
             format!("piston area of `{}`", se.name),
         );
         let spring = b.param(
             format!("F_spr_{}", se.name),
-            se.spring,
+            hy.spring,
             "N",
             format!("return-spring force of `{}`", se.name),
         );
         let radius = b.param(
             format!("R_{}", se.name),
-            se.radius,
+            hy.radius,
             "m",
             format!("effective friction radius of `{}`", se.name),
         );
         let plates = b.param(
             format!("n_{}", se.name),
-            se.plates,
+            hy.plates,
             "1",
             format!("friction faces of `{}`", se.name),
         );
         let tau = b.param(
             format!("tau_{}", se.name),
-            se.valve_lag,
+            hy.valve_lag,
             "s",
             format!("valve lag of `{}`", se.name),
         );
@@ -869,7 +900,7 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
             format!("slip speed of `{}`", se.name),
             Section::Friction,
         );
-        let table = friction_tables[se.friction];
+        let table = friction_tables[hy.friction];
         let aslip = b.g.abs(slip);
         let mufs = b.g.table(table, aslip);
         // ż = ω_slip − σ0·|ω_slip|/μ_fs·z
@@ -904,7 +935,7 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
         let mut t = b.g.product(&[fn_, mu, radius, plates]);
         // The plate pack's temperature rise ΔT (state), optionally scaling
         // the friction torque by exp(α·ΔT).
-        let thermal = se.thermal.map(|th| {
+        let thermal = hy.thermal.map(|th| {
             let (rise_i, rise) = b.state(
                 format!("dT_{}", se.name),
                 format!("ΔT_{}", se.name),
@@ -945,7 +976,7 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
         });
         // Oil-film drag while slipping: d·ω / (1 + (ω/ω_f)²).
         let mut drag_params = (None, None);
-        let drag = se.drag.map(|drag| {
+        let drag = hy.drag.map(|drag| {
             let d = b.param(
                 format!("d_drag_{}", se.name),
                 drag.viscous,
@@ -1028,6 +1059,143 @@ fn shift_elements(b: &mut Builder, topo: &Topology, pressure_inputs: &[usize]) {
         b.terms[se.to].push((1.0, ti));
         if let Some(from) = se.from {
             b.terms[from].push((-1.0, ti));
+        }
+    }
+}
+
+/// One-way clutches ([`crate::topology::Freewheel`]): a LuGre-type link in
+/// torque units whose saturation level is the capacity while the sprags are
+/// loaded in the locking direction and the overrun drag while they are not.
+///
+/// ω_lock = s·(ω_from − ω_to) (s = ±1, the locking direction),
+/// g = T_drag + (T_cap − T_drag)·½·(1 + tanh(c·z/T_b)),
+/// ż = ω_lock − c·|ω_lock|·z/g, T = c·z + d·ż, +s·T on `to`, −s·T on `from`.
+///
+/// Locked (ω_lock ≈ 0, −T_drag < T < T_cap) it is the spring–damper c, d;
+/// slipping in the locking direction it carries T_cap (the sprags' limit);
+/// overrunning (ω_lock < 0) z settles at −g/c and it carries −T_drag. There
+/// is no switch in the structure: the same ODE in every state, smooth for
+/// the Jacobian except where ω_lock = 0 (|·|, as in the clutches' LuGre
+/// model, where the term it multiplies vanishes).
+fn freewheels(b: &mut Builder, topo: &Topology) {
+    for se in &topo.shift_elements {
+        let Some(fw) = se.freewheel() else {
+            continue;
+        };
+        let (z_i, z) = b.state(
+            format!("z_{}", se.name),
+            format!("z_{}", se.name),
+            StateKind::FrictionState,
+            "rad",
+            format!("sprag wind-up of freewheel `{}`", se.name),
+        );
+        let c = b.param(
+            format!("c_{}", se.name),
+            fw.stiffness,
+            "N·m/rad",
+            format!("sprag stiffness of freewheel `{}`", se.name),
+        );
+        let d = b.param(
+            format!("d_{}", se.name),
+            fw.damping,
+            "N·m·s/rad",
+            format!("sprag damping of freewheel `{}`", se.name),
+        );
+        let cap = b.param(
+            format!("T_cap_{}", se.name),
+            fw.capacity,
+            "N·m",
+            format!("capacity of freewheel `{}`", se.name),
+        );
+        let od = b.param(
+            format!("T_od_{}", se.name),
+            fw.drag,
+            "N·m",
+            format!("overrun drag of freewheel `{}`", se.name),
+        );
+        let band = b.param(
+            format!("T_band_{}", se.name),
+            fw.band,
+            "N·m",
+            format!(
+                "torque band of the capacity switch of freewheel `{}`",
+                se.name
+            ),
+        );
+        let w_to = b.omega[se.to];
+        let rel = match se.from {
+            Some(from) => b.g.sub(b.omega[from], w_to),
+            None => b.g.neg(w_to),
+        };
+        let slip = if fw.lock > 0.0 { rel } else { b.g.neg(rel) };
+        let slip = b.local(
+            format!("slip_{}", se.name),
+            slip,
+            "rad/s",
+            format!("slip of freewheel `{}` in its locking direction", se.name),
+            Section::Friction,
+        );
+        let spring = b.g.mul(c, z);
+        let x = b.g.div(spring, band);
+        let th = b.g.tanh(x);
+        let one = b.c(1.0);
+        let half = b.c(0.5);
+        let on = b.g.add(one, th);
+        let on = b.g.mul(half, on);
+        let span = b.g.sub(cap, od);
+        let extra = b.g.mul(span, on);
+        let limit = b.g.add(od, extra);
+        let limit = b.local(
+            format!("T_lim_{}", se.name),
+            limit,
+            "N·m",
+            format!(
+                "torque limit of freewheel `{}`: capacity when loaded, drag when overrunning",
+                se.name
+            ),
+            Section::Friction,
+        );
+        let aslip = b.g.abs(slip);
+        let rate = b.g.mul(c, aslip);
+        let rate = b.g.div(rate, limit);
+        let rz = b.g.mul(rate, z);
+        let dz = b.g.sub(slip, rz);
+        let dz = b.local(
+            format!("dz_{}", se.name),
+            dz,
+            "rad/s",
+            format!("sprag wind-up rate of freewheel `{}`", se.name),
+            Section::Friction,
+        );
+        let dz_i = b.index_of(dz);
+        b.locals[dz_i].kind = OutputKind::Other;
+        b.derivatives[z_i] = Some(dz);
+        let damper = b.g.mul(d, dz);
+        let t = b.g.add(spring, damper);
+        let t = b.local(
+            format!("T_{}", se.name),
+            t,
+            "N·m",
+            format!(
+                "torque of freewheel `{}` (positive: carried in its locking direction)",
+                se.name
+            ),
+            Section::Friction,
+        );
+        let ti = b.index_of(t);
+        b.h.freewheels.push(FreewheelHandles {
+            windup: z_i,
+            slip: b.index_of(slip),
+            limit: b.index_of(limit),
+            torque: ti,
+            // Filled in with the element powers.
+            power: usize::MAX,
+            stiffness: b.param_index(c),
+            capacity: b.param_index(cap),
+        });
+        b.terms[se.to].push((fw.lock, ti));
+        if let Some(from) = se.from {
+            b.terms[from].push((-fw.lock, ti));
         }
     }
 }
@@ -1435,8 +1603,20 @@ fn balances_and_powers(
             }
         }
     }
-    for (ei, se) in topo.shift_elements.iter().enumerate() {
-        let (t, s) = (b.h.shift_elements[ei].torque, b.h.shift_elements[ei].slip);
+    let (mut hydraulic, mut freewheel) = (0, 0);
+    for se in &topo.shift_elements {
+        // Each element absorbs T·ω_slip (a freewheel: T·ω_lock, the same
+        // product in its locking frame).
+        let (t, s) = match se.actuation {
+            Actuation::Hydraulic(_) => {
+                let h = &b.h.shift_elements[hydraulic];
+                (h.torque, h.slip)
+            }
+            Actuation::Freewheel(_) => {
+                let h = &b.h.freewheels[freewheel];
+                (h.torque, h.slip)
+            }
+        };
         let te = b.g.symbol(Symbol::Local(t));
         let sl = b.g.symbol(Symbol::Local(s));
         let p = b.g.mul(te, sl);
@@ -1447,7 +1627,17 @@ fn balances_and_powers(
             format!("power dissipated in `{}`", se.name),
             Section::Powers,
         );
-        b.h.shift_elements[ei].power = b.index_of(pl);
+        let pi = b.index_of(pl);
+        match se.actuation {
+            Actuation::Hydraulic(_) => {
+                b.h.shift_elements[hydraulic].power = pi;
+                hydraulic += 1;
+            }
+            Actuation::Freewheel(_) => {
+                b.h.freewheels[freewheel].power = pi;
+                freewheel += 1;
+            }
+        }
     }
     debug_assert!(
         b.h.gear_sets

@@ -25,6 +25,8 @@
 //! clutch FC3 from b2 to c1a3 { friction: paper_steel, plates: 6, radius: 0.1,
 //!                              piston: 0.012, spring: 1200, valve_lag: 0.02 }
 //!                              // optional: valve_lag, max_pressure, sigma1
+//! freewheel F1 on b2 { capacity: 800, drag: 0.5 }  // one-way clutch; also `from X to Y`
+//!                              // optional: locks (backward|forward), drag, stiffness, damping
 //!
 //! engine on r#in { torque: [800 => 350, 1000 => 450, 6500 => 0] }   // rpm => N·m
 //! load drag on c3b4 { viscous: 2.0 }
@@ -75,6 +77,7 @@ mod kw {
     syn::custom_keyword!(friction);
     syn::custom_keyword!(brake);
     syn::custom_keyword!(clutch);
+    syn::custom_keyword!(freewheel);
     syn::custom_keyword!(engine);
     syn::custom_keyword!(load);
     syn::custom_keyword!(shaft);
@@ -88,8 +91,22 @@ mod kw {
 
 /// The item keywords, for "expected one of" messages and suggestions.
 const ITEM_KEYWORDS: &[&str] = &[
-    "model", "const", "input", "output", "member", "gearset", "friction", "brake", "clutch",
-    "engine", "load", "shaft", "wheel", "vehicle", "gears",
+    "model",
+    "const",
+    "input",
+    "output",
+    "member",
+    "gearset",
+    "friction",
+    "brake",
+    "clutch",
+    "freewheel",
+    "engine",
+    "load",
+    "shaft",
+    "wheel",
+    "vehicle",
+    "gears",
 ];
 
 /// Parses a declaration from source text (a `.gear` file).
@@ -245,6 +262,13 @@ const SHIFT_KEYS: &[Key] = &[
     opt("oil_temperature", Kind::Number),
     opt("mu_temperature", Kind::Number),
 ];
+const FREEWHEEL_KEYS: &[Key] = &[
+    req("capacity", Kind::Number),
+    opt("locks", Kind::Name),
+    opt("drag", Kind::Number),
+    opt("stiffness", Kind::Number),
+    opt("damping", Kind::Number),
+];
 const ENGINE_KEYS: &[Key] = &[req("torque", Kind::Curve)];
 const LOAD_KEYS: &[Key] = &[req("viscous", Kind::Number)];
 const SHAFT_KEYS: &[Key] = &[
@@ -349,6 +373,7 @@ struct ModelParser {
     gearsets: Vec<ast::GearSet>,
     frictions: Vec<ast::FrictionMaterial>,
     shift_elements: Vec<ast::ShiftElement>,
+    freewheels: Vec<ast::Freewheel>,
     engines: Vec<ast::Engine>,
     loads: Vec<ast::Load>,
     shafts: Vec<ast::Shaft>,
@@ -409,6 +434,7 @@ impl ModelParser {
                 gearsets: self.gearsets,
                 frictions: self.frictions,
                 shift_elements: self.shift_elements,
+                freewheels: self.freewheels,
                 engines: self.engines,
                 loads: self.loads,
                 shafts: self.shafts,
@@ -461,6 +487,8 @@ impl ModelParser {
             self.friction(input, docs, start)
         } else if input.peek(kw::brake) || input.peek(kw::clutch) {
             self.shift_element(input, docs, start)
+        } else if input.peek(kw::freewheel) {
+            self.freewheel(input, docs, start)
         } else if input.peek(kw::engine) {
             self.engine(input, docs, start)
         } else if input.peek(kw::load) {
@@ -705,6 +733,41 @@ impl ModelParser {
             })
         })();
         self.shift_elements.extend(built);
+        Ok(())
+    }
+
+    /// `freewheel NAME on MEMBER { … }` or `freewheel NAME from MEMBER to MEMBER { … }`
+    fn freewheel(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
+        input.parse::<kw::freewheel>()?;
+        let name = parse_name(input)?;
+        let kind = if input.peek(kw::on) {
+            input.parse::<kw::on>()?;
+            ast::ShiftKind::Brake {
+                on: parse_name(input)?,
+            }
+        } else {
+            input.parse::<kw::from>()?;
+            let from = parse_name(input)?;
+            input.parse::<kw::to>()?;
+            let to = parse_name(input)?;
+            ast::ShiftKind::Clutch { from, to }
+        };
+        let owner = format!("freewheel `{}`", ast::ident_name(&name));
+        let (f, span) = self.body(input, FREEWHEEL_KEYS, &owner, name.span(), start)?;
+        let built = (|| {
+            Some(ast::Freewheel {
+                docs,
+                name,
+                kind,
+                locks: f.name("locks"),
+                capacity: f.number("capacity")?,
+                drag: f.number("drag"),
+                stiffness: f.number("stiffness"),
+                damping: f.number("damping"),
+                span,
+            })
+        })();
+        self.freewheels.extend(built);
         Ok(())
     }
 

@@ -164,7 +164,11 @@ pub struct FrictionData {
     pub sigma0: f64,
 }
 
-/// A clutch or brake (LuGre link with booster).
+/// A shift element: a link between two members (a clutch) or a member and
+/// the housing (a brake), slip ω_slip = ω_from − ω_to, +T on `to`, −T on
+/// `from`. For the analyses every shift element is the same thing — a rigid
+/// link when the gear engages it, nothing when it does not; how it makes its
+/// torque is its [`Actuation`].
 #[derive(Clone, Debug)]
 pub struct ShiftData {
     /// Name (`FC1`).
@@ -173,6 +177,30 @@ pub struct ShiftData {
     pub from: Option<MemberId>,
     /// The member the torque acts on positively.
     pub to: MemberId,
+    /// What makes its torque: a pressure-fed friction pack or a one-way clutch.
+    pub actuation: Actuation,
+    /// Doc comments.
+    pub docs: Vec<String>,
+    /// Where it was declared.
+    pub span: Span,
+}
+
+/// How a shift element makes its torque.
+#[derive(Clone, Debug)]
+pub enum Actuation {
+    /// A wet friction pack clamped by a hydraulic booster (`clutch`, `brake`):
+    /// it has a pressure command, and the shift controller decides when it
+    /// carries torque.
+    Hydraulic(Hydraulic),
+    /// A one-way clutch (`freewheel`): no command, the direction of the
+    /// torque it would carry decides.
+    Freewheel(Freewheel),
+}
+
+/// A clutch or brake's friction pack and booster (LuGre link, paper
+/// eqs. (3)–(5)).
+#[derive(Clone, Debug)]
+pub struct Hydraulic {
     /// Index into [`Topology::frictions`].
     pub friction: usize,
     /// Friction faces n_f.
@@ -193,16 +221,71 @@ pub struct ShiftData {
     pub drag: Option<OpenDrag>,
     /// Lumped plate-pack temperature, if declared.
     pub thermal: Option<Thermal>,
-    /// Doc comments.
-    pub docs: Vec<String>,
-    /// Where it was declared.
-    pub span: Span,
+}
+
+/// A one-way clutch as a LuGre-type link without a clamp force: bristle
+/// (sprag wind-up) state z, torque T = c·z + d·ż,
+/// ż = ω_lock − c·|ω_lock|·z / g(c·z), whose saturation level g is the
+/// capacity while the sprags are loaded in the locking direction (c·z > 0)
+/// and the overrun drag while they are unloaded — switched smoothly over a
+/// torque band, so the element is one smooth ODE in every state: locked it
+/// is a stiff spring, overrunning it carries its drag torque. ω_lock is the
+/// slip in the locking frame, [`Freewheel::lock`]·(ω_from − ω_to): positive
+/// where the element locks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Freewheel {
+    /// +1: it blocks backward rotation of `to` relative to `from` (the slip
+    /// ω_from − ω_to may not be positive); −1: it blocks forward rotation.
+    pub lock: f64,
+    /// Capacity T_cap, N·m.
+    pub capacity: f64,
+    /// Overrun drag T_drag, N·m (> 0).
+    pub drag: f64,
+    /// Sprag stiffness c, N·m/rad.
+    pub stiffness: f64,
+    /// Sprag damping d, N·m·s/rad.
+    pub damping: f64,
+    /// Torque band T_b of the capacity switch, N·m.
+    pub band: f64,
+}
+
+/// Default overrun drag of a freewheel, N·m.
+pub const DEFAULT_FREEWHEEL_DRAG: f64 = 0.5;
+/// Default sprag stiffness of a freewheel per N·m of capacity, 1/rad: the
+/// full capacity at 1 mrad of wind-up.
+pub const DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY: f64 = 1000.0;
+
+impl Freewheel {
+    /// The torque band of the capacity switch: the overrunning element's
+    /// torque is T_drag + (T_cap − T_drag)·½(1 + tanh(−T_drag/T_b)) ≈
+    /// T_drag·(1 + (T_cap/T_drag)·e^(−2·T_drag/T_b)); T_b = T_drag/(½·ln(10⁴·T_cap/T_drag))
+    /// keeps the excess below 10⁻⁴·T_drag.
+    pub fn default_band(capacity: f64, drag: f64) -> f64 {
+        drag / (0.5 * (1e4 * capacity / drag).ln())
+    }
 }
 
 impl ShiftData {
     /// Whether this element is a brake (acts against the housing).
     pub fn is_brake(&self) -> bool {
         self.from.is_none()
+    }
+
+    /// The friction pack and booster of a clutch or brake; `None` for a
+    /// freewheel.
+    pub fn hydraulic(&self) -> Option<&Hydraulic> {
+        match &self.actuation {
+            Actuation::Hydraulic(h) => Some(h),
+            Actuation::Freewheel(_) => None,
+        }
+    }
+
+    /// The one-way clutch data of a freewheel; `None` for a clutch or brake.
+    pub fn freewheel(&self) -> Option<&Freewheel> {
+        match &self.actuation {
+            Actuation::Freewheel(f) => Some(f),
+            Actuation::Hydraulic(_) => None,
+        }
     }
 }
 
@@ -333,7 +416,8 @@ pub struct Topology {
     pub gearsets: Vec<GearSetData>,
     /// Friction materials.
     pub frictions: Vec<FrictionData>,
-    /// Clutches and brakes.
+    /// Clutches and brakes, then freewheels (the hydraulic elements come
+    /// first, so their indices are those of the pressure inputs).
     pub shift_elements: Vec<ShiftData>,
     /// The engine, if any.
     pub engine: Option<EngineData>,

@@ -8,8 +8,8 @@ use orrery_compiler::analysis::{
 };
 use orrery_compiler::ast::{GearSetKind, MemberRole};
 use orrery_compiler::topology::{
-    Edge, EngineData, FrictionData, GearData, GearSetData, MemberData, Node, ShaftData, ShiftData,
-    Topology, VehicleData, WheelData,
+    Actuation, Edge, EngineData, FrictionData, GearData, GearSetData, Hydraulic, MemberData, Node,
+    ShaftData, ShiftData, Topology, VehicleData, WheelData,
 };
 use petgraph::graph::UnGraph;
 use proc_macro2::Span;
@@ -128,16 +128,18 @@ mod nine_speed {
                 name: name.to_string(),
                 from: from.map(member),
                 to: member(to),
-                friction: 0,
-                plates: 8.0,
-                radius: 0.09,
-                piston: 0.016,
-                spring: 1600.0,
-                valve_lag: 0.02,
-                max_pressure: 20e5,
-                sigma1: 0.5,
-                drag: None,
-                thermal: None,
+                actuation: Actuation::Hydraulic(Hydraulic {
+                    friction: 0,
+                    plates: 8.0,
+                    radius: 0.09,
+                    piston: 0.016,
+                    spring: 1600.0,
+                    valve_lag: 0.02,
+                    max_pressure: 20e5,
+                    sigma1: 0.5,
+                    drag: None,
+                    thermal: None,
+                }),
                 docs: Vec::new(),
                 span,
             })

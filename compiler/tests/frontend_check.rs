@@ -133,7 +133,7 @@ fn nine_speed_resolves() {
     assert_eq!(ends("FC5"), (Some(id("in")), id("b3c4")));
     assert_eq!(ends("FC6"), (Some(id("in")), id("a4")));
     assert!(t.shift_elements[0].is_brake());
-    let fc1 = &t.shift_elements[0];
+    let fc1 = t.shift_elements[0].hydraulic().expect("a brake");
     assert_eq!(fc1.friction, 0);
     assert_eq!(fc1.valve_lag, DEFAULT_VALVE_LAG);
     assert_eq!(fc1.max_pressure, DEFAULT_MAX_PRESSURE);
@@ -143,7 +143,7 @@ fn nine_speed_resolves() {
         close(fc1.sigma1, sigma1, 1e-12),
         "brake: J of the braked member"
     );
-    let fc3 = &t.shift_elements[2];
+    let fc3 = t.shift_elements[2].hydraulic().expect("a clutch");
     assert_eq!(fc3.valve_lag, 0.03);
     let f_n = 20e5 * 0.012 - 1200.0;
     let sigma1 = 2.0 * (5000.0 * 0.010_f64.min(0.015) / (f_n * 0.1 * 6.0)).sqrt();
@@ -151,7 +151,7 @@ fn nine_speed_resolves() {
         close(fc3.sigma1, sigma1, 1e-12),
         "clutch: smaller J of its ends"
     );
-    let fc4 = &t.shift_elements[3];
+    let fc4 = t.shift_elements[3].hydraulic().expect("a brake");
     assert_eq!(fc4.max_pressure, 18e5);
     let f_n: f64 = 18e5 * 0.02 - 2000.0;
     let sigma1 = 2.0 * (5000.0 * 0.025 / (f_n * 0.12 * 10.0)).sqrt();
@@ -159,7 +159,11 @@ fn nine_speed_resolves() {
         close(fc4.sigma1, sigma1, 1e-12),
         "uses the declared max_pressure"
     );
-    assert_eq!(t.shift_elements[4].sigma1, 0.5, "declared");
+    assert_eq!(
+        t.shift_elements[4].hydraulic().unwrap().sigma1,
+        0.5,
+        "declared"
+    );
 
     // Friction, engine (rpm → rad/s), driveline.
     assert_eq!(t.frictions[0].name, "paper_steel");

@@ -124,6 +124,27 @@ const EXPECTED: &[(&str, &[(&str, &str)])] = &[
         )],
     ),
     (
+        "new_element_values.rs",
+        &[
+            (
+                "efficiency of gear set `EG1` must be in (0, 1] (got 1.2)",
+                "efficiency: 1.2",
+            ),
+            (
+                "heat_capacity of brake `B1` must be positive (got -40)",
+                "heat_capacity: -40",
+            ),
+            (
+                "drag of freewheel `F1` must be below its capacity (400 N·m ≥ 300 N·m)",
+                "drag: 400",
+            ),
+            (
+                "locks of freewheel `F1` must be `backward` or `forward` (the rotation of `to` it blocks), found `sideways`",
+                "locks: sideways",
+            ),
+        ],
+    ),
+    (
         "missing_key.rs",
         &[("brake `B1` is missing key `piston`", "brake B1")],
     ),
@@ -135,8 +156,8 @@ const EXPECTED: &[(&str, &[(&str, &str)])] = &[
         "unknown_item.rs",
         &[(
             "unknown item `gear` (expected one of `model`, `const`, `input`, `output`, `member`, \
-             `gearset`, `friction`, `brake`, `clutch`, `engine`, `load`, `shaft`, `wheel`, \
-             `vehicle` or `gears`); did you mean `gears`?",
+             `gearset`, `friction`, `brake`, `clutch`, `freewheel`, `engine`, `load`, `shaft`, \
+             `wheel`, `vehicle` or `gears`); did you mean `gears`?",
             "gear { 2: B1 }",
         )],
     ),

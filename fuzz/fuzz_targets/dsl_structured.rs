@@ -111,6 +111,10 @@ struct ElementDecl {
     cooling: Option<Num>,
     oil_temperature: Option<Num>,
     mu_temperature: Option<Num>,
+    /// Rendered as a freewheel instead (capacity from `radius`, drag from
+    /// `drag`, stiffness from `sigma1`, locking forward when `valve_lag` is
+    /// given).
+    freewheel: bool,
 }
 
 #[derive(Arbitrary, Debug)]
@@ -226,6 +230,26 @@ impl Gearbox {
         }
         let ne = self.elements.len().min(MAX_ELEMENTS);
         for (i, e) in self.elements.iter().take(ne).enumerate() {
+            if e.freewheel {
+                let head = match e.ends {
+                    Ends::Clutch(a, b) => {
+                        format!("freewheel E{i} from {} to {}", member(a), member(b))
+                    }
+                    Ends::Brake(a) => format!("freewheel E{i} on {}", member(a)),
+                };
+                let _ = write!(s, "{head} {{ capacity: {}", e.radius.render());
+                if let Some(d) = e.drag {
+                    let _ = write!(s, ", drag: {}", d.render());
+                }
+                if let Some(c) = e.sigma1 {
+                    let _ = write!(s, ", stiffness: {}", c.render());
+                }
+                if e.valve_lag.is_some() {
+                    s.push_str(", locks: forward");
+                }
+                s.push_str(" }\n");
+                continue;
+            }
             let head = match e.ends {
                 Ends::Clutch(a, b) => format!("clutch E{i} from {} to {}", member(a), member(b)),
                 Ends::Brake(a) => format!("brake E{i} on {}", member(a)),

@@ -311,6 +311,34 @@ impl<S> ShiftElement<S> {
     }
 }
 
+/// A one-way clutch (freewheel): a link like a clutch or brake, but with no
+/// command — it locks against one direction of relative rotation and
+/// overruns in the other.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Freewheel<S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// Member on the `from` side; `None` for the housing.
+    pub from: Option<MemberId>,
+    /// Member on the `to` side.
+    pub to: MemberId,
+    /// +1 when it blocks backward rotation of `to` relative to `from`
+    /// (locking slip ω_from − ω_to), −1 when it blocks forward rotation.
+    pub lock: f64,
+    /// Its sprag wind-up state.
+    pub windup: StateId,
+    /// Slip in the locking frame, lock·(ω_from − ω_to) (negative: overrunning).
+    pub slip: OutputId,
+    /// Torque in the locking frame (lock·T on `to`, −lock·T on `from`).
+    pub torque: OutputId,
+    /// Power it absorbs, torque · slip.
+    pub power: OutputId,
+    /// Sprag stiffness c (the locked torque is c·windup at rest).
+    pub stiffness: ParamId,
+    /// Capacity.
+    pub capacity: ParamId,
+}
+
 /// A row of the shift matrix.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gear<S> {
@@ -448,6 +476,9 @@ pub struct Description<'a, S> {
     pub gear_sets: &'a [GearSet<S>],
     /// Clutches and brakes.
     pub shift_elements: &'a [ShiftElement<S>],
+    /// One-way clutches (they need no command, so the shift matrix's
+    /// [`Gear::elements`] leaves them out).
+    pub freewheels: &'a [Freewheel<S>],
     /// The knots of every table a [`Knots`] refers to (friction curves).
     pub knots: &'a [(f64, f64)],
     /// The shift matrix.
@@ -774,6 +805,7 @@ mod tests {
             members: &[],
             gear_sets: &[],
             shift_elements: &[],
+            freewheels: &[],
             knots,
             gears: &[],
             input_member: MemberId(0),

@@ -31,6 +31,19 @@ pub(crate) struct ElementInfo {
     pub curve: Vec<(f64, f64)>,
 }
 
+/// A freewheel's indices.
+#[derive(Clone, Debug)]
+pub(crate) struct FreewheelInfo {
+    pub name: String,
+    pub from: Option<usize>,
+    pub to: usize,
+    pub lock: f64,
+    pub windup: usize,
+    pub slip: usize,
+    pub torque: usize,
+    pub stiffness: ParamId,
+}
+
 /// A gear set's indices.
 #[derive(Clone, Debug)]
 pub(crate) struct GearSetInfo {
@@ -82,7 +95,11 @@ pub(crate) struct Info {
     pub members: Vec<(String, usize, ParamId, MemberRole)>,
     pub input_member: usize,
     pub output_member: usize,
+    /// The clutches and brakes (what has a command).
     pub elements: Vec<ElementInfo>,
+    /// The freewheels; in the topology they follow the clutches and
+    /// brakes, so topology shift element `elements.len() + i` is freewheel i.
+    pub freewheels: Vec<FreewheelInfo>,
     pub gear_sets: Vec<GearSetInfo>,
     /// (throttle input, engine torque output)
     pub engine: Option<(usize, usize)>,
@@ -148,6 +165,20 @@ impl Info {
                     faces: e.faces,
                     sigma0: e.sigma0,
                     curve: d.knots(e.friction_curve).to_vec(),
+                })
+                .collect(),
+            freewheels: d
+                .freewheels
+                .iter()
+                .map(|f| FreewheelInfo {
+                    name: s(&f.name),
+                    from: f.from.map(|m| m.index()),
+                    to: f.to.index(),
+                    lock: f.lock,
+                    windup: f.windup.index(),
+                    slip: f.slip.index(),
+                    torque: f.torque.index(),
+                    stiffness: f.stiffness,
                 })
                 .collect(),
             gear_sets: d
@@ -230,16 +261,21 @@ impl Info {
                 names(tm)
             ));
         }
-        let de: Vec<(&str, Option<usize>, usize)> = self
-            .elements
-            .iter()
+        // Clutches and brakes first, then freewheels: the topology's order.
+        let de: Vec<(&str, Option<usize>, usize)> = (self.elements.iter())
             .map(|e| (e.name.as_str(), e.from, e.to))
+            .chain(
+                self.freewheels
+                    .iter()
+                    .map(|f| (f.name.as_str(), f.from, f.to)),
+            )
             .collect();
         let te: Vec<(&str, Option<usize>, usize)> = topo
             .shift_elements
             .iter()
             .map(|e| (e.name.as_str(), e.from, e.to))
             .collect();
+        let hydraulic = |e: &usize| topo.shift_elements[*e].hydraulic().is_some();
         if de != te {
             return Err(format!(
                 "shift elements {} in the description, {} in its declaration",
@@ -260,7 +296,7 @@ impl Info {
             .gears
             .iter()
             .map(|g| {
-                let mut e = g.elements.clone();
+                let mut e: Vec<usize> = g.elements.iter().copied().filter(hydraulic).collect();
                 e.sort_unstable();
                 e.dedup();
                 (g.name.clone(), e)

@@ -22,9 +22,13 @@ pub struct GearTable {
     pub model: String,
     /// Gear names, in table order.
     pub names: Vec<String>,
-    /// Engaged shift elements of each gear (indices into the model's shift
-    /// elements), sorted.
+    /// The clutches and brakes each gear applies (indices into the model's
+    /// shift elements), sorted: what the controller commands. A freewheel
+    /// needs no command and is not among them.
     pub elements: Vec<Vec<usize>>,
+    /// Every element each gear names, freewheels included: what holds the
+    /// gear rigid (kinematics, initial speeds, statics).
+    pub rigid: Vec<Vec<usize>>,
     /// ω_in/ω_out of each gear, if it has one.
     pub ratios: Vec<Option<f64>>,
     /// Shift element names.
@@ -41,12 +45,15 @@ impl GearTable {
                 .gears
                 .iter()
                 .map(|g| {
-                    let mut e = g.elements.clone();
+                    let mut e: Vec<usize> = (g.elements.iter().copied())
+                        .filter(|&e| topo.shift_elements[e].hydraulic().is_some())
+                        .collect();
                     e.sort_unstable();
                     e.dedup();
                     e
                 })
                 .collect(),
+            rigid: topo.gears.iter().map(|g| g.elements.clone()).collect(),
             ratios: topo
                 .gears
                 .iter()
@@ -423,7 +430,7 @@ pub fn default_upshift_speeds(
     Ok(order
         .windows(2)
         .map(|w| {
-            let steady = RigidGear::new(topo, &table.elements[w[0]])
+            let steady = RigidGear::new(topo, &table.rigid[w[0]])
                 .and_then(|g| g.steady_speed(limit.max(peak)));
             match steady {
                 Some(s) => peak.min(0.85 * s),
@@ -456,7 +463,7 @@ pub fn run_up_time(
     let mut w = start;
     let mut total = 0.0;
     for (i, pair) in order.windows(2).enumerate() {
-        let gear = RigidGear::new(topo, &table.elements[pair[0]])?;
+        let gear = RigidGear::new(topo, &table.rigid[pair[0]])?;
         total += gear.time_to(w, upshift[i])? + per_shift;
         let (r0, r1) = (table.ratios[pair[0]]?, table.ratios[pair[1]]?);
         w = upshift[i] * r1 / r0;

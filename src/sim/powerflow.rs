@@ -25,7 +25,7 @@ pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Ve
     let layout = &results.layout;
     if layout.member_speeds.len() != topo.members.len()
         || layout.gear_sets.len() != topo.gearsets.len()
-        || layout.elements.len() != topo.shift_elements.len()
+        || layout.elements.len() + layout.freewheels.len() != topo.shift_elements.len()
     {
         return None;
     }
@@ -38,8 +38,12 @@ pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Ve
             ports.push((set.name.clone(), *port, member, -torque * speed(member)?));
         }
     }
-    for (se, cols) in topo.shift_elements.iter().zip(&layout.elements) {
-        let torque = value(cols.torque)?;
+    // Clutches and brakes, then freewheels (the topology's order); a
+    // freewheel's torque column is in its locking frame.
+    let torques = (layout.elements.iter().map(|c| (c.torque, 1.0)))
+        .chain(layout.freewheels.iter().map(|f| (f.torque, f.lock)));
+    for (se, (column, sign)) in topo.shift_elements.iter().zip(torques) {
+        let torque = sign * value(column)?;
         if let Some(from) = se.from {
             ports.push((se.name.clone(), "from", from, torque * speed(from)?));
         }

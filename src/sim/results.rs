@@ -103,6 +103,25 @@ pub struct ElementColumns {
     pub temperature: Option<usize>,
 }
 
+/// The columns of one freewheel.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FreewheelColumns {
+    /// The freewheel's name.
+    pub name: String,
+    /// The member on its `from` side and that member's speed column (`None`:
+    /// the housing).
+    pub from: Option<(String, usize)>,
+    /// The member on its `to` side and that member's speed column.
+    pub to: (String, usize),
+    /// +1: it blocks backward rotation of `to` relative to `from`; −1: forward.
+    pub lock: f64,
+    /// Slip in its locking frame, lock·(ω_from − ω_to), rad/s (negative
+    /// while it overruns).
+    pub slip: usize,
+    /// Torque in its locking frame, N·m (lock·T acts on `to`).
+    pub torque: usize,
+}
+
 /// The columns of one gear set.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GearSetColumns {
@@ -148,6 +167,8 @@ pub struct Layout {
     pub jerk: Option<usize>,
     /// Shift elements, in model order.
     pub elements: Vec<ElementColumns>,
+    /// Freewheels, in model order.
+    pub freewheels: Vec<FreewheelColumns>,
     /// Gear sets, in model order.
     pub gear_sets: Vec<GearSetColumns>,
     /// Kinematic input/output speed ratio of every gear of the shift matrix

@@ -21,7 +21,9 @@
 use super::layout::Info;
 use super::plan::{self, GearTable, RPM, ShiftStep};
 use super::profile::Profile;
-use super::results::{Column, ElementColumns, Event, GearSetColumns, Layout, Results, RunStats};
+use super::results::{
+    Column, ElementColumns, Event, FreewheelColumns, GearSetColumns, Layout, Results, RunStats,
+};
 use super::scenario::{Scenario, UpshiftRpm};
 use orrery_compiler::analysis::{constraint_rows, fixed_members, kinematics, statics};
 use orrery_compiler::topology::Topology;
@@ -201,7 +203,12 @@ fn bar_points(points: &[[f64; 2]]) -> Vec<(f64, f64)> {
 
 /// A scenario resolved against one model: indices instead of names.
 struct Resolved {
+    /// The clutches and brakes applied at the start (they get their
+    /// pressure; indices into the model's shift elements).
     engaged: Vec<usize>,
+    /// Everything holding the starting gear: `engaged` and the gear's
+    /// freewheels (what the initial speeds and pre-loads are solved with).
+    rigid: Vec<usize>,
     gear: Option<usize>,
     profiles: Vec<Profile>,
     controller: Option<ControllerPlan>,
@@ -245,12 +252,31 @@ impl Resolver<'_> {
             .iter()
             .position(|e| e.name == name)
             .ok_or_else(|| {
+                if self.info.freewheels.iter().any(|f| f.name == name) {
+                    return self.err(format!(
+                        "key `{key}`: `{name}` is a freewheel of model `{}`: it has no pressure to command",
+                        self.table.model
+                    ));
+                }
                 self.err(format!(
                     "key `{key}`: unknown shift element `{name}`; model `{}` has {}",
                     self.table.model,
                     self.table.element_list()
                 ))
             })
+    }
+
+    /// A clutch, brake or freewheel by name, as an index into the
+    /// topology's shift elements (clutches and brakes first, so one of
+    /// those has its [`Self::element`] index).
+    fn rigid_element(&self, key: &str, name: &str, topo: &Topology) -> Result<usize, SimError> {
+        topo.shift_element(name).ok_or_else(|| {
+            self.err(format!(
+                "key `{key}`: unknown shift element `{name}`; model `{}` has {}",
+                self.table.model,
+                self.table.element_list()
+            ))
+        })
     }
 
     fn gear(&self, key: &str, name: &str) -> Result<usize, SimError> {
@@ -270,13 +296,19 @@ impl Resolver<'_> {
             Some(g) => Some(self.gear("initial.gear", g)?),
             None => None,
         };
-        let engaged: Vec<usize> = match (&sc.initial.engaged, gear) {
-            (Some(names), _) => names
-                .iter()
-                .map(|n| self.element("initial.engaged", n))
-                .collect::<Result<_, _>>()?,
-            (None, Some(g)) => self.table.elements[g].clone(),
-            (None, None) => Vec::new(),
+        let (engaged, rigid): (Vec<usize>, Vec<usize>) = match (&sc.initial.engaged, gear) {
+            (Some(names), _) => {
+                let rigid: Vec<usize> = names
+                    .iter()
+                    .map(|n| self.rigid_element("initial.engaged", n, topo))
+                    .collect::<Result<_, _>>()?;
+                let applied = (rigid.iter().copied())
+                    .filter(|&e| e < info.elements.len())
+                    .collect();
+                (applied, rigid)
+            }
+            (None, Some(g)) => (self.table.elements[g].clone(), self.table.rigid[g].clone()),
+            (None, None) => (Vec::new(), Vec::new()),
         };
         let mut profiles = vec![Profile::constant(0.0); info.inputs.len()];
         if !sc.throttle.is_empty() {
@@ -334,6 +366,7 @@ impl Resolver<'_> {
         };
         Ok(Resolved {
             engaged,
+            rigid,
             gear,
             profiles,
             controller,
@@ -531,7 +564,7 @@ fn initial_state<M: Model>(
     let n = info.states.len();
     let m = info.inputs.len();
     let p = |id| model.param(id);
-    let engaged = &res.engaged;
+    let engaged = &res.rigid;
     let out = info.output_member;
     let mut fixed = Vec::new();
     if let Some(rpm) = sc.initial.input_rpm {
@@ -557,7 +590,7 @@ fn initial_state<M: Model>(
     }
     let names: Vec<String> = engaged
         .iter()
-        .map(|&e| info.elements[e].name.clone())
+        .map(|&e| topo.shift_elements[e].name.clone())
         .collect();
     let engaged_list = if names.is_empty() {
         "no element engaged".to_string()
@@ -645,7 +678,12 @@ fn initial_state<M: Model>(
             x[set.twist] = st.gearset_torques[s][set.compliant] * t_in / p(set.stiffness);
         }
         for &(e, torque) in &st.shift_torques {
-            let el = &info.elements[e];
+            let Some(el) = info.elements.get(e) else {
+                // A freewheel: its sprags wound up to the torque, c·z = T.
+                let fw = &info.freewheels[e - info.elements.len()];
+                x[fw.windup] = fw.lock * torque * t_in / p(fw.stiffness);
+                continue;
+            };
             let f_n = (u[el.command] * p(el.piston) - p(el.spring)).max(0.0);
             if f_n > 0.0 {
                 let mu = torque * t_in / (f_n * p(el.radius) * p(el.faces));
@@ -977,11 +1015,18 @@ impl<M: Model> Recorder<'_, M> {
             t,
             kind: "shift_start".into(),
             subject: to.clone(),
-            detail: format!(
-                "shift {from} → {to}: {} off, {} on at {rpm:.0} rpm",
-                self.element_names(&step.off),
-                self.element_names(&step.on)
-            ),
+            detail: {
+                // A gear held by a freewheel is left (or reached) without
+                // releasing (or applying) anything.
+                let mut parts = Vec::new();
+                if !step.off.is_empty() {
+                    parts.push(format!("{} off", self.element_names(&step.off)));
+                }
+                if !step.on.is_empty() {
+                    parts.push(format!("{} on", self.element_names(&step.on)));
+                }
+                format!("shift {from} → {to}: {} at {rpm:.0} rpm", parts.join(", "))
+            },
         });
         self.shift = Some(Active {
             step,
@@ -1220,6 +1265,18 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
                 torque: output(e.torque),
                 power: output(e.power),
                 temperature: e.temperature.map(output),
+            })
+            .collect(),
+        freewheels: info
+            .freewheels
+            .iter()
+            .map(|f| FreewheelColumns {
+                name: f.name.clone(),
+                from: f.from.map(member),
+                to: member(f.to),
+                lock: f.lock,
+                slip: output(f.slip),
+                torque: output(f.torque),
             })
             .collect(),
         gear_sets: info

@@ -9,6 +9,8 @@
 //!   gear-set element and shift element per unit input torque;
 //! - [`efficiency`](mod@efficiency): every gear's efficiency from the gear sets' basic
 //!   efficiencies η0 in the directions the statics' power takes;
+//! - [`freewheels`](mod@freewheels): whether each one-way clutch carries torque, overruns
+//!   or would lock in a gear, in drive and in coast;
 //! - [`sizing`](mod@sizing): clutch capacities against the largest static torques;
 //! - [`powerflow`](mod@powerflow): port powers, and the power-flow graph with its splits,
 //!   merges and circulation loops (the paper's Fig. 4).
@@ -19,6 +21,7 @@
 //! is positive when it flows from the member into the element.
 
 pub mod efficiency;
+pub mod freewheels;
 pub mod kinematics;
 mod linalg;
 pub mod powerflow;
@@ -26,6 +29,7 @@ pub mod sizing;
 pub mod statics;
 
 pub use efficiency::{GearEfficiency, MeshFlow, efficiency};
+pub use freewheels::{FreewheelMode, freewheel_modes};
 pub use kinematics::{
     GearKinematics, GearRatio, MAX_COMBINATIONS, constraint_rows, fixed_members, gear_diagnostics,
     kinematics, ratio_table,
@@ -41,7 +45,9 @@ mod tests {
 
     use super::*;
     use crate::ast::{GearSetKind, MemberRole};
-    use crate::topology::{GearData, GearSetData, MemberData, ShiftData, Topology};
+    use crate::topology::{
+        Actuation, GearData, GearSetData, Hydraulic, MemberData, ShiftData, Topology,
+    };
     use petgraph::graph::UnGraph;
     use proc_macro2::Span;
 
@@ -84,16 +90,18 @@ mod tests {
                 name: "B".to_string(),
                 from: None,
                 to: 2,
-                friction: 0,
-                plates: 4.0,
-                radius: 0.08,
-                piston: 0.01,
-                spring: 1000.0,
-                valve_lag: 0.02,
-                max_pressure: 20e5,
-                sigma1: 0.5,
-                drag: None,
-                thermal: None,
+                actuation: Actuation::Hydraulic(Hydraulic {
+                    friction: 0,
+                    plates: 4.0,
+                    radius: 0.08,
+                    piston: 0.01,
+                    spring: 1000.0,
+                    valve_lag: 0.02,
+                    max_pressure: 20e5,
+                    sigma1: 0.5,
+                    drag: None,
+                    thermal: None,
+                }),
                 docs: Vec::new(),
                 span,
             }],

@@ -32,6 +32,7 @@ pub struct ElementSizing {
 /// Sizes every shift element: for an input torque `max_input` (N·m), a
 /// pressure `pressure` (Pa), friction coefficient `mu` and safety factor
 /// `safety`. Elements that carry no torque in any gear get `required` = 0.
+/// Freewheels have no pressure or plates to size and are left out.
 pub fn clutch_sizing(
     topo: &Topology,
     max_input: f64,
@@ -52,13 +53,13 @@ pub fn clutch_sizing(
     topo.shift_elements
         .iter()
         .zip(worst)
-        .map(|(se, (torque, gear))| {
+        .filter_map(|(se, worst)| se.hydraulic().map(|h| (se, h, worst)))
+        .map(|(se, h, (torque, gear))| {
             let required = safety * torque * max_input;
-            let capacity = (pressure * se.piston - se.spring).max(0.0) * mu * se.radius * se.plates;
+            let capacity = (pressure * h.piston - h.spring).max(0.0) * mu * h.radius * h.plates;
             // Keep the declared spring-to-area ratio (the kiss-point pressure).
-            let kiss = se.spring / se.piston;
-            let piston_for_requirement =
-                required / ((pressure - kiss) * mu * se.radius * se.plates);
+            let kiss = h.spring / h.piston;
+            let piston_for_requirement = required / ((pressure - kiss) * mu * h.radius * h.plates);
             ElementSizing {
                 name: se.name.clone(),
                 torque_per_input: torque,

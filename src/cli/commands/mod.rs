@@ -66,3 +66,26 @@ pub fn fmt_ratio(ratio: Option<f64>) -> String {
         _ => "—".into(),
     }
 }
+
+/// The freewheel section of the ratio and statics tables: one line per gear,
+/// `gear 1: F1 carries 1.429 (coast: overruns)`; empty for a model without
+/// freewheels.
+pub fn freewheel_lines<'a>(
+    gears: impl Iterator<Item = (&'a String, &'a Vec<orrery::report::FreewheelNote>)>,
+) -> String {
+    let mut out = String::new();
+    for (gear, notes) in gears {
+        if notes.is_empty() {
+            continue;
+        }
+        if out.is_empty() {
+            out.push_str("\nFreewheels (torque per unit input torque; slip in the locking frame per unit input speed)\n");
+        }
+        let parts: Vec<String> = notes
+            .iter()
+            .map(|n| format!("{} {}", n.name, n.text))
+            .collect();
+        out.push_str(&format!("gear {gear}: {}\n", parts.join("; ")));
+    }
+    out
+}

@@ -90,6 +90,9 @@ fn render_table(table: &[RatioRow], all: bool) -> String {
             &mut out,
         );
     }
+    out.push_str(&super::freewheel_lines(
+        table.iter().map(|g| (&g.name, &g.freewheels)),
+    ));
     if all {
         out.push_str(&format!(
             "{} combinations leave one degree of freedom\n",

@@ -147,5 +147,8 @@ fn render(topo: &Topology, gears: &[GearStatics]) -> String {
             out.push_str(&format!("gear {}: {note}\n", g.name));
         }
     }
+    out.push_str(&super::freewheel_lines(
+        gears.iter().map(|g| (&g.name, &g.freewheels)),
+    ));
     out
 }
