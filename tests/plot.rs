@@ -179,6 +179,7 @@ impl Synth {
             engine_torque,
             elements,
             freewheels: Vec::new(),
+            converters: Vec::new(),
             gear_sets,
             gear_ratios: self
                 .gear_ratios

@@ -37,6 +37,8 @@ pub struct Model {
     pub shift_elements: Vec<ShiftElement>,
     /// One-way clutches.
     pub freewheels: Vec<Freewheel>,
+    /// Torque converters.
+    pub converters: Vec<Converter>,
     /// Engines (input-torque sources); the checker allows at most one.
     pub engines: Vec<Engine>,
     /// Viscous loads on members (simple test rigs without a vehicle).
@@ -219,6 +221,31 @@ pub struct Freewheel {
     pub stiffness: Option<Number>,
     /// Damping of the locked sprags, N·m·s/rad (default: critical).
     pub damping: Option<Number>,
+    /// Span of the whole declaration.
+    pub span: Span,
+}
+
+/// `torque_converter NAME from PUMP to TURBINE { torque_factor, torque_ratio }`:
+/// a hydrodynamic converter between the engine-side member (pump) and the
+/// gearbox-side member (turbine), its stator reacting on the housing.
+#[derive(Clone, Debug)]
+pub struct Converter {
+    /// Doc comments.
+    pub docs: Vec<String>,
+    /// The element's name (`TC`).
+    pub name: Ident,
+    /// The pump's member.
+    pub pump: Ident,
+    /// The turbine's member.
+    pub turbine: Ident,
+    /// K* = T_pump/ω_pump² over the speed ratio SR = ω_turbine/ω_pump,
+    /// N·m/(rad/s)², from SR = 0 to SR = 1 (where it is 0).
+    pub torque_factor: Vec<(Number, Number)>,
+    /// Torque ratio T_turbine/T_pump over SR, from SR = 0 to SR = 1.
+    pub torque_ratio: Vec<(Number, Number)>,
+    /// Speed ε, rad/s, below which the speed ratio is regularised
+    /// (default 1).
+    pub speed_band: Option<Number>,
     /// Span of the whole declaration.
     pub span: Span,
 }

@@ -21,6 +21,7 @@
 //! | freewheel `stiffness` | [`DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY`] × capacity (the full capacity at 1 mrad of wind-up) |
 //! | freewheel `damping` | critical for the sprag mode: d = 2·√(c·J), J the smaller inertia of its members (its member's against the housing) |
 //! | freewheel torque band | [`Freewheel::default_band`]: the overrun torque equals the drag to 10⁻⁴ |
+//! | converter `speed_band` | [`DEFAULT_CONVERTER_SPEED_BAND`] = 1 rad/s |
 //!
 //! The engine curve's speeds are converted from rpm to rad/s (× 2π/60) and
 //! k = z_ring / z_sun.
@@ -28,9 +29,10 @@
 use crate::ast::{self, Number, ident_name};
 use crate::diagnostic::{Diagnostic, Diagnostics};
 use crate::topology::{
-    Actuation, DEFAULT_FREEWHEEL_DRAG, DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY, Edge, EngineData,
-    Freewheel, FrictionData, GearData, GearSetData, Hydraulic, LoadData, MemberData, MemberId,
-    Node, ShaftData, ShiftData, Topology, VehicleData, WheelData,
+    Actuation, Converter, DEFAULT_CONVERTER_SPEED_BAND, DEFAULT_FREEWHEEL_DRAG,
+    DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY, Edge, EngineData, Freewheel, FrictionData, GearData,
+    GearSetData, Hydraulic, LoadData, MemberData, MemberId, Node, ShaftData, ShiftData, Topology,
+    VehicleData, WheelData,
 };
 use petgraph::graph::UnGraph;
 use proc_macro2::Span;
@@ -96,6 +98,7 @@ enum NameKind {
     GearSet,
     Friction,
     Shift,
+    Converter,
     Load,
     Shaft,
     Wheel,
@@ -109,6 +112,7 @@ impl NameKind {
             NameKind::GearSet => "gear set",
             NameKind::Friction => "friction material",
             NameKind::Shift => "shift element",
+            NameKind::Converter => "torque converter",
             NameKind::Load => "load",
             NameKind::Shaft => "shaft",
             NameKind::Wheel => "wheel",
@@ -177,6 +181,7 @@ impl<'a> Checker<'a> {
         all.extend(m.frictions.iter().map(|x| (&x.name, NameKind::Friction)));
         all.extend(m.shift_elements.iter().map(|x| (&x.name, NameKind::Shift)));
         all.extend(m.freewheels.iter().map(|x| (&x.name, NameKind::Shift)));
+        all.extend(m.converters.iter().map(|x| (&x.name, NameKind::Converter)));
         all.extend(m.loads.iter().map(|x| (&x.name, NameKind::Load)));
         all.extend(m.shafts.iter().map(|x| (&x.name, NameKind::Shaft)));
         all.extend(m.wheels.iter().map(|x| (&x.name, NameKind::Wheel)));
@@ -328,6 +333,7 @@ impl<'a> Checker<'a> {
                 .iter()
                 .map(|w| self.check_freewheel(w, &members)),
         );
+        shifts.extend(m.converters.iter().map(|c| self.check_converter(c)));
         let engine = self.check_engine(input);
         let loads: Vec<LoadData> = m.loads.iter().filter_map(|l| self.check_load(l)).collect();
         let wheels = self.check_wheels();
@@ -847,6 +853,117 @@ impl<'a> Checker<'a> {
             }
             (_, ends) => ends,
         }
+    }
+
+    /// A torque converter: pump and turbine two different members, neither
+    /// fixed; both tables over SR strictly increasing from 0 to 1; K* > 0
+    /// below SR = 1 and 0 at it; TR > 0 with TR·SR ≤ 1 (the converter's
+    /// efficiency) at every point.
+    fn check_converter(&mut self, c: &ast::Converter) -> Option<ShiftData> {
+        let name = ident_name(&c.name);
+        let ends = self.shift_ends(
+            "torque converter",
+            &name,
+            &ast::ShiftKind::Clutch {
+                from: c.pump.clone(),
+                to: c.turbine.clone(),
+            },
+        );
+        let ends = ends.filter(|&(from, to)| {
+            let fixed = [from, Some(to)]
+                .into_iter()
+                .flatten()
+                .find(|&m| self.is_fixed(m));
+            if let Some(m) = fixed {
+                let ident = if Some(m) == from { &c.pump } else { &c.turbine };
+                self.error(
+                    ident.span(),
+                    format!(
+                        "torque converter `{name}` ends on fixed member `{}`: pump and turbine must turn",
+                        ident_name(ident)
+                    ),
+                );
+            }
+            fixed.is_none()
+        });
+        let mut ok = true;
+        for (key, table) in [
+            ("torque_factor", &c.torque_factor),
+            ("torque_ratio", &c.torque_ratio),
+        ] {
+            let what = format!("the speed ratios of {key} of torque converter `{name}`");
+            ok &= self.increasing(table, &what, "");
+            let (first, last) = (table.first(), table.last());
+            if let (Some(first), Some(last)) = (first, last) {
+                if first.0.value != 0.0 || last.0.value != 1.0 || table.len() < 2 {
+                    self.error(
+                        last.0.span,
+                        format!(
+                            "{key} of torque converter `{name}` must run from speed ratio 0 to 1 (got {} to {})",
+                            first.0.value, last.0.value
+                        ),
+                    );
+                    ok = false;
+                }
+            } else {
+                ok = false;
+            }
+        }
+        let n = c.torque_factor.len();
+        for (i, &(sr, k)) in c.torque_factor.iter().enumerate() {
+            if i + 1 == n && sr.value == 1.0 && k.value != 0.0 {
+                self.error(
+                    k.span,
+                    format!(
+                        "torque_factor of torque converter `{name}` must be 0 at speed ratio 1 (equal speeds pass no torque), got {}",
+                        k.value
+                    ),
+                );
+                ok = false;
+            } else if i + 1 < n && k.value <= 0.0 {
+                self.error(
+                    k.span,
+                    format!(
+                        "torque_factor of torque converter `{name}` must be positive below speed ratio 1 (got {} at {})",
+                        k.value, sr.value
+                    ),
+                );
+                ok = false;
+            }
+        }
+        for &(sr, tr) in &c.torque_ratio {
+            if tr.value <= 0.0 || tr.value * sr.value > 1.0 {
+                self.error(
+                    tr.span,
+                    format!(
+                        "torque_ratio of torque converter `{name}` must be positive with torque ratio × speed ratio ≤ 1 (the efficiency), got {} at {}",
+                        tr.value, sr.value
+                    ),
+                );
+                ok = false;
+            }
+        }
+        let speed_band = match c.speed_band {
+            Some(e) => {
+                ok &= self.positive(e, format!("speed_band of torque converter `{name}`"));
+                e.value
+            }
+            None => DEFAULT_CONVERTER_SPEED_BAND,
+        };
+        let (from, to) = ends?;
+        let points = |t: &[(Number, Number)]| t.iter().map(|p| (p.0.value, p.1.value)).collect();
+        ok.then(|| ShiftData {
+            name,
+            from,
+            to,
+            actuation: Actuation::Converter(Converter {
+                torque_factor: points(&c.torque_factor),
+                torque_ratio: points(&c.torque_ratio),
+                speed_band,
+            }),
+            docs: c.docs.clone(),
+            span: c.span,
+        })
     }
 
     /// A one-way clutch: capacity > 0, 0 < drag < capacity, locking

@@ -877,6 +877,21 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
             torque: #torque, power: #power, stiffness: #c, capacity: #cap,
         })
     });
+    let converters = d.converters.iter().map(|c| {
+        let n = s(&c.name);
+        let (pump, turbine) = (member_id(c.pump), member_id(c.turbine));
+        let (sr, tp, tt, ts, loss) = (
+            output_id(c.speed_ratio),
+            output_id(c.pump_torque),
+            output_id(c.turbine_torque),
+            output_id(c.stator_torque),
+            output_id(c.loss),
+        );
+        quote!(model::Converter {
+            name: #n, pump: #pump, turbine: #turbine, speed_ratio: #sr, pump_torque: #tp,
+            turbine_torque: #tt, stator_torque: #ts, loss: #loss,
+        })
+    });
     let gears = d.gears.iter().map(|g| {
         let n = s(&g.name);
         let bits = proc_macro2::Literal::u64_unsuffixed(g.elements.0);
@@ -957,6 +972,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
             gear_sets: &[#(#gear_sets),*],
             shift_elements: &[#(#shift_elements),*],
             freewheels: &[#(#freewheels),*],
+            converters: &[#(#converters),*],
             knots: #knots,
             gears: &[#(#gears),*],
             input_member: #input_member,

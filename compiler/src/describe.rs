@@ -9,9 +9,9 @@
 use crate::Compiled;
 use crate::ast;
 use orrery_runtime::model::{
-    Audit, Description, ElementId, ElementSet, Engine, Freewheel, Gear, GearSet, GearSetKind,
-    InputId, InputKind, Knots, Member, MemberId, MemberRole, OutputId, OutputKind, ParamId,
-    Parameter, RigLoad, Shaft, ShiftElement, StateId, StateKind, Variable, Vehicle, Wheel,
+    Audit, Converter, Description, ElementId, ElementSet, Engine, Freewheel, Gear, GearSet,
+    GearSetKind, InputId, InputKind, Knots, Member, MemberId, MemberRole, OutputId, OutputKind,
+    ParamId, Parameter, RigLoad, Shaft, ShiftElement, StateId, StateKind, Variable, Vehicle, Wheel,
 };
 
 /// A [`Description`] that owns its text and lists (what
@@ -38,6 +38,8 @@ pub struct OwnedDescription {
     pub shift_elements: Vec<ShiftElement<String>>,
     /// One-way clutches.
     pub freewheels: Vec<Freewheel<String>>,
+    /// Torque converters.
+    pub converters: Vec<Converter<String>>,
     /// The knots of the elements' friction curves.
     pub knots: Vec<(f64, f64)>,
     /// The shift matrix.
@@ -100,6 +102,7 @@ impl OwnedDescription {
             gear_sets: &self.gear_sets,
             shift_elements: &self.shift_elements,
             freewheels: &self.freewheels,
+            converters: &self.converters,
             knots: &self.knots,
             gears: &self.gears,
             input_member: self.input_member,
@@ -288,6 +291,22 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
             capacity: par(fh.capacity),
         })
         .collect();
+    let converters = topo
+        .shift_elements
+        .iter()
+        .filter(|s| s.converter().is_some())
+        .zip(&h.converters)
+        .map(|(s, ch)| Converter {
+            name: s.name.clone(),
+            pump: mem(s.from.expect("a converter has a pump")),
+            turbine: mem(s.to),
+            speed_ratio: out(ch.speed_ratio),
+            pump_torque: out(ch.pump_torque),
+            turbine_torque: out(ch.turbine_torque),
+            stator_torque: out(ch.stator_torque),
+            loss: out(ch.loss),
+        })
+        .collect();
     let gears = topo
         .gears
         .iter()
@@ -386,6 +405,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
         engine,
         rig_loads,
         freewheels,
+        converters,
         vehicle,
         audit,
         jacobian_pattern,

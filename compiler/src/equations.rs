@@ -13,6 +13,9 @@
 //! * each freewheel is a LuGre-type link in torque units whose saturation
 //!   level is its capacity when loaded in the locking direction and its
 //!   overrun drag when not (no command, no events);
+//! * each torque converter is a table model over the speed ratio, pump
+//!   torque K*·ω_p², turbine torque TR·T_pump, regularised at standstill and
+//!   continuous into coast;
 //! * each member obeys J·ω̇ = ΣT (system (2));
 //! * the load side: compliant shafts with final drive, wheels with a
 //!   magic-formula tire, and the vehicle body with longitudinal load transfer.
@@ -181,6 +184,8 @@ pub struct Handles {
     pub shift_elements: Vec<ShiftHandles>,
     /// Per freewheel, in topology order.
     pub freewheels: Vec<FreewheelHandles>,
+    /// Per torque converter, in topology order.
+    pub converters: Vec<ConverterHandles>,
     /// The engine's throttle input and torque local.
     pub engine: Option<EngineHandles>,
     /// Per viscous load.
@@ -286,6 +291,21 @@ pub struct FreewheelHandles {
     pub stiffness: usize,
     /// Capacity parameter.
     pub capacity: usize,
+}
+
+/// A torque converter's outputs.
+#[derive(Clone, Copy, Debug)]
+pub struct ConverterHandles {
+    /// Local of the speed ratio SR.
+    pub speed_ratio: usize,
+    /// Local of the torque the pump absorbs.
+    pub pump_torque: usize,
+    /// Local of the torque the turbine delivers.
+    pub turbine_torque: usize,
+    /// Local of the stator's reaction (what the housing supplies).
+    pub stator_torque: usize,
+    /// Local of the power lost in the fluid.
+    pub loss: usize,
 }
 
 /// The engine's input and output.
@@ -483,6 +503,7 @@ pub fn derive(topo: &Topology) -> Equations {
     gear_sets(&mut b, topo);
     shift_elements(&mut b, topo, &pressure_inputs);
     freewheels(&mut b, topo);
+    converters(&mut b, topo);
     loads(&mut b, topo);
     load_side(&mut b, topo);
     balances_and_powers(b, topo, throttle_input)
@@ -1200,6 +1221,102 @@ fn freewheels(b: &mut Builder, topo: &Topology) {
     }
 }
 
+/// Torque converters ([`crate::topology::Converter`]):
+///
+/// SR = ω_t·ω_p/(ω_p² + ε²), SR′ = ω_p·ω_t/(ω_t² + ε²) (the reversed ratio),
+/// T_d = K*(min(SR, 1))·ω_p·|ω_p| (drive: the pump drives),
+/// T_c = K*(min(SR′, 1))·ω_t·|ω_t| (coast: the turbine drives),
+/// T_pump = T_d − T_c, T_turbine = TR(min(SR, 1))·T_d − T_c,
+/// −T_pump on the pump, +T_turbine on the turbine, and the stator reaction
+/// T_turbine − T_pump on the housing. K*(1) = 0, so T_c = 0 while SR < 1
+/// and T_d = 0 while SR > 1: one expression for drive and coast, continuous
+/// at SR = 1 and without a singularity at standstill.
+fn converters(b: &mut Builder, topo: &Topology) {
+    for se in &topo.shift_elements {
+        let (Some(tc), Some(pump)) = (se.converter(), se.from) else {
+            continue;
+        };
+        let table = |b: &mut Builder, key: &str, points: &[(f64, f64)]| {
+            let xs: Vec<f64> = points.iter().map(|q| q.0).collect();
+            let ys: Vec<f64> = points.iter().map(|q| q.1).collect();
+            b.g.add_table(Table::new(format!("{key}_{}", se.name), xs, ys))
+        };
+        let factor = table(b, "K", &tc.torque_factor);
+        let ratio = table(b, "TR", &tc.torque_ratio);
+        let eps = b.param(
+            format!("w_band_{}", se.name),
+            tc.speed_band,
+            "rad/s",
+            format!(
+                "speed below which the speed ratio of `{}` is regularised",
+                se.name
+            ),
+        );
+        let (wp, wt) = (b.omega[pump], b.omega[se.to]);
+        let e2 = b.g.powi(eps, 2);
+        let cross = b.g.mul(wt, wp);
+        let wp2 = b.g.powi(wp, 2);
+        let den = b.g.add(wp2, e2);
+        let sr = b.g.div(cross, den);
+        let sr = b.local(
+            format!("SR_{}", se.name),
+            sr,
+            "1",
+            format!("speed ratio turbine/pump of `{}`", se.name),
+            Section::Friction,
+        );
+        let wt2 = b.g.powi(wt, 2);
+        let den = b.g.add(wt2, e2);
+        let sr_coast = b.g.div(cross, den);
+        let one = b.c(1.0);
+        let sd = b.g.min(sr, one);
+        let sc = b.g.min(sr_coast, one);
+        let kd = b.g.table(factor, sd);
+        let kc = b.g.table(factor, sc);
+        let awp = b.g.abs(wp);
+        let awt = b.g.abs(wt);
+        let td = b.g.product(&[kd, wp, awp]);
+        let tcst = b.g.product(&[kc, wt, awt]);
+        let tp = b.g.sub(td, tcst);
+        let tp = b.local(
+            format!("T_pump_{}", se.name),
+            tp,
+            "N·m",
+            format!("torque the pump of `{}` absorbs", se.name),
+            Section::Friction,
+        );
+        let tr = b.g.table(ratio, sd);
+        let trd = b.g.mul(tr, td);
+        let tt = b.g.sub(trd, tcst);
+        let tt = b.local(
+            format!("T_turbine_{}", se.name),
+            tt,
+            "N·m",
+            format!("torque the turbine of `{}` delivers", se.name),
+            Section::Friction,
+        );
+        let ts = b.g.sub(tt, tp);
+        let ts = b.local(
+            format!("T_stator_{}", se.name),
+            ts,
+            "N·m",
+            format!("stator reaction of `{}` on the housing", se.name),
+            Section::Friction,
+        );
+        let (pi, ti) = (b.index_of(tp), b.index_of(tt));
+        b.h.converters.push(ConverterHandles {
+            speed_ratio: b.index_of(sr),
+            pump_torque: pi,
+            turbine_torque: ti,
+            stator_torque: b.index_of(ts),
+            // Filled in with the element powers.
+            loss: usize::MAX,
+        });
+        b.terms[pump].push((-1.0, pi));
+        b.terms[se.to].push((1.0, ti));
+    }
+}
+
 /// Viscous loads −d·ω.
 fn loads(b: &mut Builder, topo: &Topology) {
     for load in &topo.loads {
@@ -1603,30 +1720,41 @@ fn balances_and_powers(
             }
         }
     }
-    let (mut hydraulic, mut freewheel) = (0, 0);
+    let (mut hydraulic, mut freewheel, mut converter) = (0, 0, 0);
     for se in &topo.shift_elements {
-        // Each element absorbs T·ω_slip (a freewheel: T·ω_lock, the same
-        // product in its locking frame).
-        let (t, s) = match se.actuation {
+        // Each clutch, brake and freewheel absorbs T·ω_slip (a freewheel:
+        // T·ω_lock, the same product in its locking frame); a converter
+        // loses what its pump takes in and its turbine does not give out.
+        let p = match se.actuation {
             Actuation::Hydraulic(_) => {
                 let h = &b.h.shift_elements[hydraulic];
-                (h.torque, h.slip)
+                let (t, s) = (h.torque, h.slip);
+                let te = b.g.symbol(Symbol::Local(t));
+                let sl = b.g.symbol(Symbol::Local(s));
+                b.g.mul(te, sl)
             }
             Actuation::Freewheel(_) => {
                 let h = &b.h.freewheels[freewheel];
-                (h.torque, h.slip)
+                let (t, s) = (h.torque, h.slip);
+                let te = b.g.symbol(Symbol::Local(t));
+                let sl = b.g.symbol(Symbol::Local(s));
+                b.g.mul(te, sl)
+            }
+            Actuation::Converter(_) => {
+                let h = b.h.converters[converter];
+                let tp = b.g.symbol(Symbol::Local(h.pump_torque));
+                let tt = b.g.symbol(Symbol::Local(h.turbine_torque));
+                let pin =
+                    b.g.mul(tp, b.omega[se.from.expect("a converter has a pump")]);
+                let pout = b.g.mul(tt, b.omega[se.to]);
+                b.g.sub(pin, pout)
             }
         };
-        let te = b.g.symbol(Symbol::Local(t));
-        let sl = b.g.symbol(Symbol::Local(s));
-        let p = b.g.mul(te, sl);
-        let pl = b.local(
-            format!("P_{}", se.name),
-            p,
-            "W",
-            format!("power dissipated in `{}`", se.name),
-            Section::Powers,
-        );
+        let doc = match se.actuation {
+            Actuation::Converter(_) => format!("power lost in the fluid of `{}`", se.name),
+            _ => format!("power dissipated in `{}`", se.name),
+        };
+        let pl = b.local(format!("P_{}", se.name), p, "W", doc, Section::Powers);
         let pi = b.index_of(pl);
         match se.actuation {
             Actuation::Hydraulic(_) => {
@@ -1636,6 +1764,10 @@ fn balances_and_powers(
             Actuation::Freewheel(_) => {
                 b.h.freewheels[freewheel].power = pi;
                 freewheel += 1;
+            }
+            Actuation::Converter(_) => {
+                b.h.converters[converter].loss = pi;
+                converter += 1;
             }
         }
     }
@@ -1823,11 +1955,12 @@ pub fn derive_audited(topo: &Topology) -> Equations {
             channels[0].push(sym(&mut eq, Symbol::Local(i)));
         }
     }
-    // Clutches.
-    for se in &topo.shift_elements {
-        if let Some(i) = local(&eq, &format!("P_{}", se.name)) {
-            channels[1].push(sym(&mut eq, Symbol::Local(i)));
-        }
+    // Clutches, brakes and freewheels, by their handles.
+    let clutch_powers: Vec<usize> = (eq.handles.shift_elements.iter().map(|h| h.power))
+        .chain(eq.handles.freewheels.iter().map(|h| h.power))
+        .collect();
+    for i in clutch_powers {
+        channels[1].push(sym(&mut eq, Symbol::Local(i)));
     }
     let param = |eq: &Equations, n: &str| eq.params.iter().position(|p| p.name == n);
     // Gear-set dampers d·Δω².
@@ -1904,6 +2037,21 @@ pub fn derive_audited(topo: &Topology) -> Equations {
         ));
         channels.push(
             mesh.into_iter()
+                .map(|i| sym(&mut eq, Symbol::Local(i)))
+                .collect(),
+        );
+    }
+    // Torque converters: a channel of their own, only where there are any.
+    let converters: Vec<usize> = eq.handles.converters.iter().map(|h| h.loss).collect();
+    if !converters.is_empty() {
+        listed.push((
+            AuditChannel::Converter,
+            "W_converter",
+            "work lost in the torque converters' fluid (∫P_converter)",
+        ));
+        channels.push(
+            converters
+                .into_iter()
                 .map(|i| sym(&mut eq, Symbol::Local(i)))
                 .collect(),
         );

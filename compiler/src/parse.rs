@@ -27,6 +27,9 @@
 //!                              // optional: valve_lag, max_pressure, sigma1
 //! freewheel F1 on b2 { capacity: 800, drag: 0.5 }  // one-way clutch; also `from X to Y`
 //!                              // optional: locks (backward|forward), drag, stiffness, damping
+//! torque_converter TC from pump to r#in {    // K* = T_pump/ω_pump² and T_turbine/T_pump over SR
+//!     torque_factor: [0 => 4.0e-3, 0.8 => 3.0e-3, 1 => 0],
+//!     torque_ratio: [0 => 2.1, 0.8 => 1.1, 1 => 1.0] }   // optional: speed_band (rad/s)
 //!
 //! engine on r#in { torque: [800 => 350, 1000 => 450, 6500 => 0] }   // rpm => N·m
 //! load drag on c3b4 { viscous: 2.0 }
@@ -78,6 +81,7 @@ mod kw {
     syn::custom_keyword!(brake);
     syn::custom_keyword!(clutch);
     syn::custom_keyword!(freewheel);
+    syn::custom_keyword!(torque_converter);
     syn::custom_keyword!(engine);
     syn::custom_keyword!(load);
     syn::custom_keyword!(shaft);
@@ -101,6 +105,7 @@ const ITEM_KEYWORDS: &[&str] = &[
     "brake",
     "clutch",
     "freewheel",
+    "torque_converter",
     "engine",
     "load",
     "shaft",
@@ -269,6 +274,11 @@ const FREEWHEEL_KEYS: &[Key] = &[
     opt("stiffness", Kind::Number),
     opt("damping", Kind::Number),
 ];
+const CONVERTER_KEYS: &[Key] = &[
+    req("torque_factor", Kind::Curve),
+    req("torque_ratio", Kind::Curve),
+    opt("speed_band", Kind::Number),
+];
 const ENGINE_KEYS: &[Key] = &[req("torque", Kind::Curve)];
 const LOAD_KEYS: &[Key] = &[req("viscous", Kind::Number)];
 const SHAFT_KEYS: &[Key] = &[
@@ -374,6 +384,7 @@ struct ModelParser {
     frictions: Vec<ast::FrictionMaterial>,
     shift_elements: Vec<ast::ShiftElement>,
     freewheels: Vec<ast::Freewheel>,
+    converters: Vec<ast::Converter>,
     engines: Vec<ast::Engine>,
     loads: Vec<ast::Load>,
     shafts: Vec<ast::Shaft>,
@@ -435,6 +446,7 @@ impl ModelParser {
                 frictions: self.frictions,
                 shift_elements: self.shift_elements,
                 freewheels: self.freewheels,
+                converters: self.converters,
                 engines: self.engines,
                 loads: self.loads,
                 shafts: self.shafts,
@@ -489,6 +501,8 @@ impl ModelParser {
             self.shift_element(input, docs, start)
         } else if input.peek(kw::freewheel) {
             self.freewheel(input, docs, start)
+        } else if input.peek(kw::torque_converter) {
+            self.converter(input, docs, start)
         } else if input.peek(kw::engine) {
             self.engine(input, docs, start)
         } else if input.peek(kw::load) {
@@ -768,6 +782,32 @@ impl ModelParser {
             })
         })();
         self.freewheels.extend(built);
+        Ok(())
+    }
+
+    /// `torque_converter NAME from MEMBER to MEMBER { … }`
+    fn converter(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
+        input.parse::<kw::torque_converter>()?;
+        let name = parse_name(input)?;
+        input.parse::<kw::from>()?;
+        let pump = parse_name(input)?;
+        input.parse::<kw::to>()?;
+        let turbine = parse_name(input)?;
+        let owner = format!("torque converter `{}`", ast::ident_name(&name));
+        let (f, span) = self.body(input, CONVERTER_KEYS, &owner, name.span(), start)?;
+        let built = (|| {
+            Some(ast::Converter {
+                docs,
+                name,
+                pump,
+                turbine,
+                torque_factor: f.curve("torque_factor")?,
+                torque_ratio: f.curve("torque_ratio")?,
+                speed_band: f.number("speed_band"),
+                span,
+            })
+        })();
+        self.converters.extend(built);
         Ok(())
     }
 

@@ -195,7 +195,33 @@ pub enum Actuation {
     /// A one-way clutch (`freewheel`): no command, the direction of the
     /// torque it would carry decides.
     Freewheel(Freewheel),
+    /// A torque converter (`torque_converter`) from its pump (`from`) to its
+    /// turbine (`to`): a fluid coupling in the power path of every gear.
+    Converter(Converter),
 }
+
+/// A hydrodynamic torque converter as a table model over the speed ratio
+/// SR = ω_turbine/ω_pump: the pump absorbs T_p = K*(SR)·ω_p·|ω_p|, the
+/// turbine delivers T_t = TR(SR)·T_p, the stator's reaction T_t − T_p goes
+/// to the housing. K* = T_p/ω_p² (rather than the capacity factor
+/// K = ω_p/√T_p) stays finite at SR = 1, where it is 0. In coast (SR > 1)
+/// the turbine drives the pump as a fluid coupling with the same K* in
+/// the reversed ratio, T = K*(1/SR)·ω_t·|ω_t| and torque ratio 1 (the stator
+/// freewheels); both branches are 0 at SR = 1, so the torque is continuous
+/// across it without a switch. SR is regularised at standstill,
+/// SR = ω_t·ω_p/(ω_p² + ε²).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Converter {
+    /// (SR, K*) points, SR from 0 to 1, K*(1) = 0; N·m/(rad/s)².
+    pub torque_factor: Vec<(f64, f64)>,
+    /// (SR, TR) points, SR from 0 to 1.
+    pub torque_ratio: Vec<(f64, f64)>,
+    /// ε, rad/s.
+    pub speed_band: f64,
+}
+
+/// Default speed below which a converter's speed ratio is regularised, rad/s.
+pub const DEFAULT_CONVERTER_SPEED_BAND: f64 = 1.0;
 
 /// A clutch or brake's friction pack and booster (LuGre link, paper
 /// eqs. (3)–(5)).
@@ -276,15 +302,23 @@ impl ShiftData {
     pub fn hydraulic(&self) -> Option<&Hydraulic> {
         match &self.actuation {
             Actuation::Hydraulic(h) => Some(h),
-            Actuation::Freewheel(_) => None,
+            _ => None,
         }
     }
 
-    /// The one-way clutch data of a freewheel; `None` for a clutch or brake.
+    /// The one-way clutch data of a freewheel; `None` for the others.
     pub fn freewheel(&self) -> Option<&Freewheel> {
         match &self.actuation {
             Actuation::Freewheel(f) => Some(f),
-            Actuation::Hydraulic(_) => None,
+            _ => None,
+        }
+    }
+
+    /// The tables of a torque converter; `None` for the others.
+    pub fn converter(&self) -> Option<&Converter> {
+        match &self.actuation {
+            Actuation::Converter(c) => Some(c),
+            _ => None,
         }
     }
 }
@@ -416,8 +450,10 @@ pub struct Topology {
     pub gearsets: Vec<GearSetData>,
     /// Friction materials.
     pub frictions: Vec<FrictionData>,
-    /// Clutches and brakes, then freewheels (the hydraulic elements come
-    /// first, so their indices are those of the pressure inputs).
+    /// Clutches and brakes, then freewheels, then torque converters (the
+    /// hydraulic elements come first, so their indices are those of the
+    /// pressure inputs; converters are in every gear and last, so a gear's
+    /// elements index the others).
     pub shift_elements: Vec<ShiftData>,
     /// The engine, if any.
     pub engine: Option<EngineData>,
@@ -441,6 +477,14 @@ impl Topology {
     /// Index of the member called `name`.
     pub fn member(&self, name: &str) -> Option<MemberId> {
         self.members.iter().position(|m| m.name == name)
+    }
+
+    /// The torque converters (indices into [`Self::shift_elements`]): in the
+    /// power path of every gear.
+    pub fn converters(&self) -> impl Iterator<Item = usize> + '_ {
+        (self.shift_elements.iter().enumerate())
+            .filter(|(_, s)| s.converter().is_some())
+            .map(|(i, _)| i)
     }
 
     /// Index of the shift element called `name`.

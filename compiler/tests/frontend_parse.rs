@@ -304,8 +304,8 @@ fn unknown_item_keyword() {
     single_error(
         src,
         "unknown item `gear` (expected one of `model`, `const`, `input`, `output`, `member`, \
-         `gearset`, `friction`, `brake`, `clutch`, `freewheel`, `engine`, `load`, `shaft`, \
-         `wheel`, `vehicle` or `gears`); did you mean `gears`?",
+         `gearset`, `friction`, `brake`, `clutch`, `freewheel`, `torque_converter`, `engine`, \
+         `load`, `shaft`, `wheel`, `vehicle` or `gears`); did you mean `gears`?",
         "gear",
         1,
     );
@@ -502,8 +502,8 @@ member c { inertia: K }
         ("duplicate key `inertia` in member `a`".to_owned(), loc(src, "inertia", 2)),
         (
             "unknown item `gear` (expected one of `model`, `const`, `input`, `output`, `member`, \
-             `gearset`, `friction`, `brake`, `clutch`, `freewheel`, `engine`, `load`, `shaft`, \
-             `wheel`, `vehicle` or `gears`); did you mean `gears`?"
+             `gearset`, `friction`, `brake`, `clutch`, `freewheel`, `torque_converter`, `engine`, \
+             `load`, `shaft`, `wheel`, `vehicle` or `gears`); did you mean `gears`?"
                 .to_owned(),
             loc(src, "gear G", 1),
         ),

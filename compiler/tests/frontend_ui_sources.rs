@@ -142,6 +142,10 @@ const EXPECTED: &[(&str, &[(&str, &str)])] = &[
                 "locks of freewheel `F1` must be `backward` or `forward` (the rotation of `to` it blocks), found `sideways`",
                 "locks: sideways",
             ),
+            (
+                "the speed ratios of torque_factor of torque converter `TC` must be strictly increasing (0.5 after 0.8)",
+                "0.5 => 2e-3",
+            ),
         ],
     ),
     (
@@ -156,8 +160,8 @@ const EXPECTED: &[(&str, &[(&str, &str)])] = &[
         "unknown_item.rs",
         &[(
             "unknown item `gear` (expected one of `model`, `const`, `input`, `output`, `member`, \
-             `gearset`, `friction`, `brake`, `clutch`, `freewheel`, `engine`, `load`, `shaft`, \
-             `wheel`, `vehicle` or `gears`); did you mean `gears`?",
+             `gearset`, `friction`, `brake`, `clutch`, `freewheel`, `torque_converter`, `engine`, \
+             `load`, `shaft`, `wheel`, `vehicle` or `gears`); did you mean `gears`?",
             "gear { 2: B1 }",
         )],
     ),

@@ -145,6 +145,9 @@ struct Gearbox {
     loads: Vec<(u8, Num)>,
     driveline: Option<Driveline>,
     gears: Vec<Vec<u8>>,
+    /// A torque converter: pump, turbine, and the interior points of its
+    /// tables (speed ratio, K*·1e3, torque ratio), bytes scaled.
+    converter: Option<(u8, u8, Vec<(u8, u8, u8)>)>,
     /// Evaluate the model at this state and these inputs as well.
     x: Vec<f64>,
     u: Vec<f64>,
@@ -282,6 +285,22 @@ impl Gearbox {
                 }
             }
             s.push_str(" }\n");
+        }
+        if let Some((pump, turbine, points)) = &self.converter {
+            // Mostly valid tables: SR from 0 to 1, K* falling to 0, TR·SR ≤ 1;
+            // the raw bytes decide the interior points (and may break them).
+            let inner = |f: &dyn Fn(&(u8, u8, u8)) -> String| -> String {
+                points.iter().take(4).map(|p| format!("{}, ", f(p))).collect()
+            };
+            let factor = inner(&|p| format!("{} => {}e-3", f64::from(p.0) / 255.0, p.1));
+            let ratio = inner(&|p| format!("{} => {}", f64::from(p.0) / 255.0, f64::from(p.2) / 64.0));
+            let _ = writeln!(
+                s,
+                "torque_converter TC from {} to {} {{ torque_factor: [0 => 4e-3, {factor}1 => 0], \
+                 torque_ratio: [0 => 2, {ratio}1 => 1] }}",
+                member(*pump),
+                member(*turbine)
+            );
         }
         if let Some((on, points)) = &self.engine {
             // On the input member, unless the byte says otherwise (a mistake).

@@ -339,6 +339,28 @@ pub struct Freewheel<S> {
     pub capacity: ParamId,
 }
 
+/// A torque converter between its pump and turbine members, its stator
+/// reacting on the housing; in the power path of every gear (no command).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Converter<S> {
+    /// Name in the declaration.
+    pub name: S,
+    /// The pump's member (the engine side).
+    pub pump: MemberId,
+    /// The turbine's member (the gearbox side).
+    pub turbine: MemberId,
+    /// Speed ratio ω_turbine/ω_pump (regularised at standstill).
+    pub speed_ratio: OutputId,
+    /// Torque the pump absorbs (−T on the pump).
+    pub pump_torque: OutputId,
+    /// Torque the turbine delivers (+T on the turbine).
+    pub turbine_torque: OutputId,
+    /// The stator's reaction on the housing, turbine − pump torque.
+    pub stator_torque: OutputId,
+    /// Power lost in the fluid, ≥ 0.
+    pub loss: OutputId,
+}
+
 /// A row of the shift matrix.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gear<S> {
@@ -443,6 +465,9 @@ pub enum AuditChannel {
     /// Lost in the gear meshes (only in models whose gear sets have an
     /// efficiency).
     MeshLosses,
+    /// Lost in the fluid of the torque converters (only in models that
+    /// have one).
+    Converter,
 }
 
 /// An energy-audit quadrature state.
@@ -479,6 +504,8 @@ pub struct Description<'a, S> {
     /// One-way clutches (they need no command, so the shift matrix's
     /// [`Gear::elements`] leaves them out).
     pub freewheels: &'a [Freewheel<S>],
+    /// Torque converters.
+    pub converters: &'a [Converter<S>],
     /// The knots of every table a [`Knots`] refers to (friction curves).
     pub knots: &'a [(f64, f64)],
     /// The shift matrix.
@@ -806,6 +833,7 @@ mod tests {
             gear_sets: &[],
             shift_elements: &[],
             freewheels: &[],
+            converters: &[],
             knots,
             gears: &[],
             input_member: MemberId(0),

@@ -44,6 +44,16 @@ pub(crate) struct FreewheelInfo {
     pub stiffness: ParamId,
 }
 
+/// A torque converter's indices.
+#[derive(Clone, Debug)]
+pub(crate) struct ConverterInfo {
+    pub name: String,
+    pub pump: usize,
+    pub turbine: usize,
+    pub pump_torque: usize,
+    pub turbine_torque: usize,
+}
+
 /// A gear set's indices.
 #[derive(Clone, Debug)]
 pub(crate) struct GearSetInfo {
@@ -100,6 +110,8 @@ pub(crate) struct Info {
     /// The freewheels; in the topology they follow the clutches and
     /// brakes, so topology shift element `elements.len() + i` is freewheel i.
     pub freewheels: Vec<FreewheelInfo>,
+    /// The torque converters (last in the topology, after the freewheels).
+    pub converters: Vec<ConverterInfo>,
     pub gear_sets: Vec<GearSetInfo>,
     /// (throttle input, engine torque output)
     pub engine: Option<(usize, usize)>,
@@ -179,6 +191,17 @@ impl Info {
                     slip: f.slip.index(),
                     torque: f.torque.index(),
                     stiffness: f.stiffness,
+                })
+                .collect(),
+            converters: d
+                .converters
+                .iter()
+                .map(|c| ConverterInfo {
+                    name: s(&c.name),
+                    pump: c.pump.index(),
+                    turbine: c.turbine.index(),
+                    pump_torque: c.pump_torque.index(),
+                    turbine_torque: c.turbine_torque.index(),
                 })
                 .collect(),
             gear_sets: d
@@ -261,7 +284,8 @@ impl Info {
                 names(tm)
             ));
         }
-        // Clutches and brakes first, then freewheels: the topology's order.
+        // Clutches and brakes first, then freewheels, then converters: the
+        // topology's order.
         let de: Vec<(&str, Option<usize>, usize)> = (self.elements.iter())
             .map(|e| (e.name.as_str(), e.from, e.to))
             .chain(
@@ -269,6 +293,7 @@ impl Info {
                     .iter()
                     .map(|f| (f.name.as_str(), f.from, f.to)),
             )
+            .chain((self.converters.iter()).map(|c| (c.name.as_str(), Some(c.pump), c.turbine)))
             .collect();
         let te: Vec<(&str, Option<usize>, usize)> = topo
             .shift_elements

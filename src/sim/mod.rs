@@ -13,8 +13,8 @@ pub mod scenario;
 
 pub use powerflow::steady_state_power_flow;
 pub use results::{
-    Column, CsvRows, ElementColumns, Event, FreewheelColumns, GearSetColumns, Layout, Results,
-    RunStats,
+    Column, ConverterColumns, CsvRows, ElementColumns, Event, FreewheelColumns, GearSetColumns,
+    Layout, Results, RunStats,
 };
 pub use run::{
     EnergyAudit, SampleSink, SimError, energy_audit, model_topology, simulate, simulate_streaming,

@@ -25,7 +25,8 @@ pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Ve
     let layout = &results.layout;
     if layout.member_speeds.len() != topo.members.len()
         || layout.gear_sets.len() != topo.gearsets.len()
-        || layout.elements.len() + layout.freewheels.len() != topo.shift_elements.len()
+        || layout.elements.len() + layout.freewheels.len() + layout.converters.len()
+            != topo.shift_elements.len()
     {
         return None;
     }
@@ -48,6 +49,23 @@ pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Ve
             ports.push((se.name.clone(), "from", from, torque * speed(from)?));
         }
         ports.push((se.name.clone(), "to", se.to, -torque * speed(se.to)?));
+    }
+    // A converter: the pump absorbs T_pump, the turbine delivers T_turbine
+    // (the stator's reaction goes to the housing, which does no work).
+    let converters = topo
+        .shift_elements
+        .iter()
+        .filter(|se| se.converter().is_some());
+    for (se, c) in converters.zip(&layout.converters) {
+        let pump = se.from?;
+        ports.push((
+            se.name.clone(),
+            "pump",
+            pump,
+            value(c.pump_torque)? * speed(pump)?,
+        ));
+        let turbine = -value(c.turbine_torque)? * speed(se.to)?;
+        ports.push((se.name.clone(), "turbine", se.to, turbine));
     }
     let net = |m: usize| -> f64 { ports.iter().filter(|p| p.2 == m).map(|p| p.3).sum() };
     let input_power = net(topo.input);

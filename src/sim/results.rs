@@ -122,6 +122,21 @@ pub struct FreewheelColumns {
     pub torque: usize,
 }
 
+/// The columns of one torque converter.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ConverterColumns {
+    /// The converter's name.
+    pub name: String,
+    /// The pump's member and its speed column.
+    pub pump: (String, usize),
+    /// The turbine's member and its speed column.
+    pub turbine: (String, usize),
+    /// Torque the pump absorbs, N·m (−T on the pump).
+    pub pump_torque: usize,
+    /// Torque the turbine delivers, N·m (+T on the turbine).
+    pub turbine_torque: usize,
+}
+
 /// The columns of one gear set.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GearSetColumns {
@@ -169,6 +184,8 @@ pub struct Layout {
     pub elements: Vec<ElementColumns>,
     /// Freewheels, in model order.
     pub freewheels: Vec<FreewheelColumns>,
+    /// Torque converters, in model order.
+    pub converters: Vec<ConverterColumns>,
     /// Gear sets, in model order.
     pub gear_sets: Vec<GearSetColumns>,
     /// Kinematic input/output speed ratio of every gear of the shift matrix

@@ -22,7 +22,8 @@ use super::layout::Info;
 use super::plan::{self, GearTable, RPM, ShiftStep};
 use super::profile::Profile;
 use super::results::{
-    Column, ElementColumns, Event, FreewheelColumns, GearSetColumns, Layout, Results, RunStats,
+    Column, ConverterColumns, ElementColumns, Event, FreewheelColumns, GearSetColumns, Layout,
+    Results, RunStats,
 };
 use super::scenario::{Scenario, UpshiftRpm};
 use orrery_compiler::analysis::{constraint_rows, fixed_members, kinematics, statics};
@@ -512,14 +513,29 @@ fn kinematic_speeds(
     engaged: &[usize],
     fixed: &[(usize, f64)],
 ) -> Result<Vec<f64>, Option<f64>> {
-    let n = topo.members.len();
+    let rigid = constraint_rows(topo, engaged);
+    match solve_speeds(topo.members.len(), &rigid, fixed) {
+        // A torque converter slips: when the given speeds contradict its
+        // 1:1 coupling (the last rows), start it slipping.
+        Err(Some(_)) if topo.converters().next().is_some() => {
+            let coupled = rigid.len() - topo.converters().count();
+            solve_speeds(topo.members.len(), &rigid[..coupled], fixed)
+        }
+        result => result,
+    }
+}
+
+/// The member speeds that satisfy `rigid` (rows = 0) and `fixed`; `Err(None)`
+/// when they are not determined, `Err(Some(residual))` when inconsistent.
+fn solve_speeds(
+    n: usize,
+    rigid: &[Vec<f64>],
+    fixed: &[(usize, f64)],
+) -> Result<Vec<f64>, Option<f64>> {
     // The analyses' rigid rows (gear sets, the engaged elements, fixed
-    // members), so every element kind constrains the start as it does the
-    // ratios; then the speeds the scenario gives.
-    let mut rows: Vec<(Vec<f64>, f64)> = constraint_rows(topo, engaged)
-        .into_iter()
-        .map(|r| (r, 0.0))
-        .collect();
+    // members, converters), so every element kind constrains the start as
+    // it does the ratios; then the speeds the scenario gives.
+    let mut rows: Vec<(Vec<f64>, f64)> = rigid.iter().map(|r| (r.clone(), 0.0)).collect();
     for &(m, w) in fixed {
         let mut r = vec![0.0; n];
         r[m] = 1.0;
@@ -679,9 +695,11 @@ fn initial_state<M: Model>(
         }
         for &(e, torque) in &st.shift_torques {
             let Some(el) = info.elements.get(e) else {
-                // A freewheel: its sprags wound up to the torque, c·z = T.
-                let fw = &info.freewheels[e - info.elements.len()];
-                x[fw.windup] = fw.lock * torque * t_in / p(fw.stiffness);
+                // A freewheel: its sprags wound up to the torque, c·z = T (a
+                // converter, after the freewheels, has no state to pre-load).
+                if let Some(fw) = info.freewheels.get(e - info.elements.len()) {
+                    x[fw.windup] = fw.lock * torque * t_in / p(fw.stiffness);
+                }
                 continue;
             };
             let f_n = (u[el.command] * p(el.piston) - p(el.spring)).max(0.0);
@@ -1277,6 +1295,17 @@ fn columns(info: &Info, table: &GearTable) -> (Vec<Column>, Layout) {
                 lock: f.lock,
                 slip: output(f.slip),
                 torque: output(f.torque),
+            })
+            .collect(),
+        converters: info
+            .converters
+            .iter()
+            .map(|c| ConverterColumns {
+                name: c.name.clone(),
+                pump: member(c.pump),
+                turbine: member(c.turbine),
+                pump_torque: output(c.pump_torque),
+                turbine_torque: output(c.turbine_torque),
             })
             .collect(),
         gear_sets: info

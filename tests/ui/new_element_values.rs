@@ -2,7 +2,8 @@ use orrery::transmission;
 
 transmission! {
     /// Out-of-range values of the opt-in elements: meshing losses, the
-    /// thermal model and a freewheel, all reported at once.
+    /// thermal model, a freewheel and a torque converter, all reported at
+    /// once.
     pub model NewElementValues;
 
     input member inp { inertia: 0.1 }
@@ -17,6 +18,11 @@ transmission! {
     brake B1 on r { friction: f, plates: 2, radius: 0.1, piston: 0.01, spring: 100, heat_capacity: -40 }
     // mistakes: a drag above the capacity, an unknown locking direction
     freewheel F1 on r { capacity: 300, drag: 400, locks: sideways }
+    // mistake: speed ratios that go back
+    torque_converter TC from inp to out {
+        torque_factor: [0 => 4e-3, 0.8 => 3e-3, 0.5 => 2e-3, 1 => 0],
+        torque_ratio: [0 => 2.0, 1 => 1.0],
+    }
 
     gears { 1: B1, 2: F1 }
 }

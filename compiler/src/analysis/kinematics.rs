@@ -96,12 +96,24 @@ pub(crate) fn fixed_row(topo: &Topology, m: usize) -> Vec<f64> {
 }
 
 /// Constraint rows: every gear set, then the given shift elements, then every
-/// fixed member (ground in every gear).
+/// fixed member (ground in every gear), then every torque converter — for
+/// the rigid analyses a 1:1 coupling of pump and turbine in every gear (its
+/// steady state as SR → 1, or locked up), so ratios and statics are the
+/// gearbox's.
 pub fn constraint_rows(topo: &Topology, elements: &[usize]) -> Vec<Vec<f64>> {
     (0..topo.gearsets.len())
         .map(|g| gearset_row(topo, g))
-        .chain(elements.iter().map(|&s| shift_row(topo, s)))
+        .chain(
+            (elements.iter())
+                .filter(|&&s| {
+                    topo.shift_elements
+                        .get(s)
+                        .is_none_or(|e| e.converter().is_none())
+                })
+                .map(|&s| shift_row(topo, s)),
+        )
         .chain(fixed_members(topo).into_iter().map(|m| fixed_row(topo, m)))
+        .chain(topo.converters().map(|c| shift_row(topo, c)))
         .collect()
 }
 
@@ -267,7 +279,8 @@ pub fn ratio_table(topo: &Topology, all_combinations: bool) -> Vec<GearRatio> {
     let Some(set_rank) = linalg::rank(&sets) else {
         return Vec::new();
     };
-    let elements = topo.shift_elements.len();
+    // The elements a gear can name (converters are last and in every gear).
+    let elements = topo.shift_elements.len() - topo.converters().count();
     let Some(k) = n.checked_sub(set_rank + 1).filter(|&k| k <= elements) else {
         return Vec::new();
     };

@@ -26,8 +26,9 @@ use nalgebra::{DMatrix, DVector};
 #[derive(Clone, Debug, PartialEq)]
 pub struct Statics {
     /// (engaged shift element index, torque T per unit input torque) in the
-    /// order engaged; T acts +T on the element's `to` member and −T on its
-    /// `from` member. Idle elements are listed with 0.
+    /// order engaged, then every torque converter (a rigid 1:1 coupling
+    /// here); T acts +T on the element's `to` member and −T on its `from`
+    /// member. Idle elements are listed with 0.
     pub shift_torques: Vec<(usize, f64)>,
     /// [T_a, T_b, T_c] each gear set exerts on its sun, carrier and ring
     /// members.
@@ -105,7 +106,7 @@ pub fn statics_with_mesh_factors(
         .enumerate()
         .map(|(g, n)| n.map(|c| -c * x[g]))
         .collect();
-    let shift_torques = engaged
+    let shift_torques: Vec<(usize, f64)> = engaged
         .iter()
         .map(|&e| {
             let t = carrying
@@ -115,10 +116,21 @@ pub fn statics_with_mesh_factors(
             (e, t)
         })
         .collect();
-    let fixed_torques = fixed_members(topo)
-        .into_iter()
+    let fixed = fixed_members(topo);
+    let fixed_torques = fixed
+        .iter()
         .enumerate()
-        .map(|(j, m)| (m, x[sets + carrying.len() + j]))
+        .map(|(j, &m)| (m, x[sets + carrying.len() + j]))
+        .collect();
+    // Torque converters carry their rigid coupling's torque in every gear;
+    // they are listed after the engaged elements.
+    let first = sets + carrying.len() + fixed.len();
+    let shift_torques = (shift_torques.into_iter())
+        .chain(
+            topo.converters()
+                .enumerate()
+                .map(|(j, c)| (c, x[first + j])),
+        )
         .collect();
     Some(Statics {
         fixed_torques,
