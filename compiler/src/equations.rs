@@ -315,6 +315,8 @@ pub struct EngineHandles {
     pub throttle: usize,
     /// Local of the engine torque.
     pub torque: usize,
+    /// Local of the engine power (filled in with the element powers).
+    pub power: usize,
 }
 
 /// A viscous load's parameter and output.
@@ -324,6 +326,8 @@ pub struct LoadHandles {
     pub viscous: usize,
     /// Local of the torque it takes.
     pub torque: usize,
+    /// Local of the power it takes (filled in with the element powers).
+    pub power: usize,
 }
 
 /// A shaft's state, parameters and torque.
@@ -337,6 +341,10 @@ pub struct ShaftHandles {
     pub ratio: usize,
     /// Local of the shaft torque.
     pub torque: usize,
+    /// Damping parameter.
+    pub damping: usize,
+    /// Local of the twist rate φ̇.
+    pub twist_rate: usize,
 }
 
 /// A wheel's state and parameters.
@@ -348,6 +356,9 @@ pub struct WheelHandles {
     pub inertia: usize,
     /// Rolling-radius parameter.
     pub radius: usize,
+    /// Locals of the tire force and the rolling resistance (filled in once
+    /// the normal loads are known).
+    pub forces: (usize, usize),
 }
 
 /// The vehicle body's state and mass.
@@ -357,6 +368,8 @@ pub struct VehicleHandles {
     pub velocity: usize,
     /// Mass parameter.
     pub mass: usize,
+    /// Local of the air drag force (filled in with it).
+    pub air_drag: usize,
 }
 
 /// Standard gravity, m/s².
@@ -609,6 +622,7 @@ fn engine(b: &mut Builder, topo: &Topology, throttle_input: Option<usize>) {
         b.h.engine = Some(EngineHandles {
             throttle: ui,
             torque: idx,
+            power: usize::MAX,
         });
         b.terms[engine.member].push((1.0, idx));
         b.powered.push((idx, engine.member));
@@ -1338,6 +1352,7 @@ fn loads(b: &mut Builder, topo: &Topology) {
         b.h.loads.push(LoadHandles {
             viscous: b.param_index(d),
             torque: li,
+            power: usize::MAX,
         });
         b.terms[load.member].push((-1.0, li));
         b.powered.push((li, load.member));
@@ -1412,6 +1427,8 @@ fn load_side(b: &mut Builder, topo: &Topology) {
             stiffness: b.param_index(c),
             ratio: b.param_index(u0),
             torque: li,
+            damping: b.param_index(d),
+            twist_rate: b.index_of(dphi),
         });
         b.terms[shaft.from].push((-1.0, li));
         b.powered.push((li, shaft.from));
@@ -1434,6 +1451,7 @@ fn load_side(b: &mut Builder, topo: &Topology) {
         b.h.vehicle = Some(VehicleHandles {
             velocity: v_i,
             mass: b.param_index(m),
+            air_drag: usize::MAX,
         });
         let l = b.param(
             format!("L_{}", veh.name),
@@ -1553,6 +1571,10 @@ fn load_side(b: &mut Builder, topo: &Topology) {
             "air drag force".into(),
             Section::LoadSide,
         );
+        let fw_i = b.index_of(fw);
+        if let Some(vh) = b.h.vehicle.as_mut() {
+            vh.air_drag = fw_i;
+        }
         // Closed-form solution of the load-transfer loop:
         // v̇ = [g·(b·μ1 + a·μ2)/L − F_w/m] / (1 + h·(μ1 − μ2)/L), b = L − a.
         let bb = b.g.sub(l, a);
@@ -1614,6 +1636,7 @@ fn load_side(b: &mut Builder, topo: &Topology) {
                 speed: wheel_states[wi],
                 inertia: b.param_index(jw),
                 radius: b.param_index(radius[wi]),
+                forces: (usize::MAX, usize::MAX),
             });
             let fx = b.g.mul(rz[wi], mu_tire[wi]);
             let fx = b.local(
@@ -1638,6 +1661,10 @@ fn load_side(b: &mut Builder, topo: &Topology) {
                 ),
                 Section::LoadSide,
             );
+            let forces = (b.index_of(fx), b.index_of(froll));
+            if let Some(w) = b.h.wheels.last_mut() {
+                w.forces = forces;
+            }
             let mut drive = Vec::new();
             for &(u0, t) in &wheel_drive[wi] {
                 drive.push(b.g.mul(u0, t));
@@ -1718,6 +1745,14 @@ fn balances_and_powers(
                     set.powers[port] = pi;
                 }
             }
+        }
+        for load in &mut b.h.loads {
+            if load.torque == li {
+                load.power = pi;
+            }
+        }
+        if let Some(engine) = b.h.engine.as_mut().filter(|e| e.torque == li) {
+            engine.power = pi;
         }
     }
     let (mut hydraulic, mut freewheel, mut converter) = (0, 0, 0);
@@ -1946,79 +1981,53 @@ pub fn derive_audited(topo: &Topology) -> Equations {
     let mut eq = derive(topo);
     let name = format!("{}Audit", eq.name);
     eq.name = name;
-    let local = |eq: &Equations, n: &str| eq.local_index(n);
     let mut channels: Vec<Vec<Expr>> = vec![Vec::new(); AUDIT_CHANNELS.len()];
     let sym = |eq: &mut Equations, s: Symbol| eq.graph.symbol(s);
+    let h = eq.handles.clone();
+    // Every term is found through the handles recorded while the equations
+    // were built, never by a rebuilt name.
     // Engine.
-    if let Some(engine) = &topo.engine {
-        if let Some(i) = local(&eq, &format!("P_{}", topo.members[engine.member].name)) {
-            channels[0].push(sym(&mut eq, Symbol::Local(i)));
-        }
+    if let Some(engine) = h.engine {
+        channels[0].push(sym(&mut eq, Symbol::Local(engine.power)));
     }
-    // Clutches, brakes and freewheels, by their handles.
-    let clutch_powers: Vec<usize> = (eq.handles.shift_elements.iter().map(|h| h.power))
-        .chain(eq.handles.freewheels.iter().map(|h| h.power))
-        .collect();
-    for i in clutch_powers {
-        channels[1].push(sym(&mut eq, Symbol::Local(i)));
+    // Clutches, brakes and freewheels.
+    for p in (h.shift_elements.iter().map(|h| h.power)).chain(h.freewheels.iter().map(|h| h.power))
+    {
+        channels[1].push(sym(&mut eq, Symbol::Local(p)));
     }
-    let param = |eq: &Equations, n: &str| eq.params.iter().position(|p| p.name == n);
     // Gear-set dampers d·Δω².
-    for set in &topo.gearsets {
-        if let (Some(d), Some(w)) = (
-            param(&eq, &format!("d_{}", set.name)),
-            local(&eq, &format!("dw_{}", set.name)),
-        ) {
-            let d = sym(&mut eq, Symbol::Param(d));
-            let w = sym(&mut eq, Symbol::Local(w));
-            let w2 = eq.graph.powi(w, 2);
-            channels[2].push(eq.graph.mul(d, w2));
-        }
+    for set in &h.gear_sets {
+        let d = sym(&mut eq, Symbol::Param(set.damping));
+        let w = sym(&mut eq, Symbol::Local(set.discrepancy));
+        let w2 = eq.graph.powi(w, 2);
+        channels[2].push(eq.graph.mul(d, w2));
     }
     // Shaft dampers d·φ̇².
-    for shaft in &topo.shafts {
-        if let (Some(d), Some(w)) = (
-            param(&eq, &format!("d_{}", shaft.name)),
-            local(&eq, &format!("dphi_{}", shaft.name)),
-        ) {
-            let d = sym(&mut eq, Symbol::Param(d));
-            let w = sym(&mut eq, Symbol::Local(w));
-            let w2 = eq.graph.powi(w, 2);
-            channels[3].push(eq.graph.mul(d, w2));
-        }
+    for shaft in &h.shafts {
+        let d = sym(&mut eq, Symbol::Param(shaft.damping));
+        let w = sym(&mut eq, Symbol::Local(shaft.twist_rate));
+        let w2 = eq.graph.powi(w, 2);
+        channels[3].push(eq.graph.mul(d, w2));
     }
     // Tires, rolling resistance, drag.
-    if let Some(veh) = &topo.vehicle {
-        let v = eq
-            .state_index(&format!("v_{}", veh.name))
-            .map(|i| sym(&mut eq, Symbol::State(i)));
-        for wheel in &topo.wheels {
-            let w = eq
-                .state_index(&format!("omega_{}", wheel.name))
-                .map(|i| sym(&mut eq, Symbol::State(i)));
-            let r =
-                param(&eq, &format!("r_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Param(i)));
-            let fx =
-                local(&eq, &format!("F_x_{}", wheel.name)).map(|i| sym(&mut eq, Symbol::Local(i)));
-            let fr = local(&eq, &format!("F_roll_{}", wheel.name))
-                .map(|i| sym(&mut eq, Symbol::Local(i)));
-            if let (Some(v), Some(w), Some(r), Some(fx), Some(fr)) = (v, w, r, fx, fr) {
-                let wr = eq.graph.mul(w, r);
-                let sl = eq.graph.sub(wr, v);
-                channels[4].push(eq.graph.mul(fx, sl));
-                channels[5].push(eq.graph.mul(fr, wr));
-            }
+    if let Some(veh) = h.vehicle {
+        let v = sym(&mut eq, Symbol::State(veh.velocity));
+        for wheel in &h.wheels {
+            let w = sym(&mut eq, Symbol::State(wheel.speed));
+            let r = sym(&mut eq, Symbol::Param(wheel.radius));
+            let fx = sym(&mut eq, Symbol::Local(wheel.forces.0));
+            let fr = sym(&mut eq, Symbol::Local(wheel.forces.1));
+            let wr = eq.graph.mul(w, r);
+            let sl = eq.graph.sub(wr, v);
+            channels[4].push(eq.graph.mul(fx, sl));
+            channels[5].push(eq.graph.mul(fr, wr));
         }
-        if let (Some(v), Some(fw)) = (v, local(&eq, &format!("F_w_{}", veh.name))) {
-            let fw = sym(&mut eq, Symbol::Local(fw));
-            channels[6].push(eq.graph.mul(fw, v));
-        }
+        let fw = sym(&mut eq, Symbol::Local(veh.air_drag));
+        channels[6].push(eq.graph.mul(fw, v));
     }
     // Viscous loads.
-    for load in &topo.loads {
-        if let Some(i) = local(&eq, &format!("P_{}", load.name)) {
-            channels[7].push(sym(&mut eq, Symbol::Local(i)));
-        }
+    for load in &h.loads {
+        channels[7].push(sym(&mut eq, Symbol::Local(load.power)));
     }
     // Meshing losses: a ninth channel, only in models that have them (so the
     // lossless models keep their eight quadratures).
