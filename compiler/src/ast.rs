@@ -80,6 +80,8 @@ pub struct Member {
     pub role: MemberRole,
     /// Moment of inertia, kg·m² (`None` for a fixed member, which has none).
     pub inertia: Option<Number>,
+    /// Viscous bearing drag to the housing, N·m·s/rad (`bearing: d`).
+    pub bearing: Option<Number>,
 }
 
 /// Which Willis relation a gear set obeys.

@@ -432,7 +432,11 @@ impl<'a> Checker<'a> {
                 }
                 None => f64::INFINITY,
             };
+            if let Some(d) = member.bearing {
+                self.non_negative(d, format_args!("bearing of member `{name}`"));
+            }
             out.push(MemberData {
+                bearing: member.bearing.map(|d| d.value),
                 name,
                 role: member.role,
                 inertia,

@@ -190,6 +190,8 @@ pub struct Handles {
     pub engine: Option<EngineHandles>,
     /// Per viscous load.
     pub loads: Vec<LoadHandles>,
+    /// Per member with bearing drag (a load the member owns).
+    pub bearings: Vec<LoadHandles>,
     /// Per shaft.
     pub shafts: Vec<ShaftHandles>,
     /// Per wheel.
@@ -1357,6 +1359,33 @@ fn loads(b: &mut Builder, topo: &Topology) {
         b.terms[load.member].push((-1.0, li));
         b.powered.push((li, load.member));
     }
+    // Bearing drag −d·ω of the members that declare it: a viscous load
+    // owned by the member (optional, so models without it are untouched).
+    for (mi, m) in topo.members.iter().enumerate() {
+        let Some(drag) = m.bearing else { continue };
+        let d = b.param(
+            format!("d_bearing_{}", m.name),
+            drag,
+            "N·m·s/rad",
+            format!("bearing drag of member `{}`", m.name),
+        );
+        let t = b.g.mul(d, b.omega[mi]);
+        let t = b.local(
+            format!("T_bearing_{}", m.name),
+            t,
+            "N·m",
+            format!("torque taken by the bearings of member `{}`", m.name),
+            Section::LoadSide,
+        );
+        let li = b.index_of(t);
+        b.h.bearings.push(LoadHandles {
+            viscous: b.param_index(d),
+            torque: li,
+            power: usize::MAX,
+        });
+        b.terms[mi].push((-1.0, li));
+        b.powered.push((li, mi));
+    }
 }
 
 /// Shafts with final drives, wheels with tires, and the vehicle body.
@@ -1746,7 +1775,7 @@ fn balances_and_powers(
                 }
             }
         }
-        for load in &mut b.h.loads {
+        for load in b.h.loads.iter_mut().chain(&mut b.h.bearings) {
             if load.torque == li {
                 load.power = pi;
             }
@@ -2025,8 +2054,8 @@ pub fn derive_audited(topo: &Topology) -> Equations {
         let fw = sym(&mut eq, Symbol::Local(veh.air_drag));
         channels[6].push(eq.graph.mul(fw, v));
     }
-    // Viscous loads.
-    for load in &h.loads {
+    // Viscous loads and bearing drag.
+    for load in h.loads.iter().chain(&h.bearings) {
         channels[7].push(sym(&mut eq, Symbol::Local(load.power)));
     }
     // Meshing losses: a ninth channel, only in models that have them (so the

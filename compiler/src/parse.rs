@@ -238,7 +238,7 @@ const fn opt(name: &'static str, kind: Kind) -> Key {
     }
 }
 
-const MEMBER_KEYS: &[Key] = &[req("inertia", Kind::Number)];
+const MEMBER_KEYS: &[Key] = &[req("inertia", Kind::Number), opt("bearing", Kind::Number)];
 const FIXED_MEMBER_KEYS: &[Key] = &[];
 const GEARSET_KEYS: &[Key] = &[
     req("sun", Kind::Name),
@@ -622,6 +622,7 @@ impl ModelParser {
                 name,
                 role,
                 inertia: None,
+                bearing: None,
             });
             return Ok(());
         }
@@ -633,6 +634,7 @@ impl ModelParser {
                 name,
                 role,
                 inertia: Some(inertia),
+                bearing: f.number("bearing"),
             });
         }
         Ok(())

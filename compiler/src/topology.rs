@@ -22,6 +22,9 @@ pub struct MemberData {
     pub role: MemberRole,
     /// Inertia J, kg·m².
     pub inertia: f64,
+    /// Viscous bearing drag d to the housing (−d·ω on the member),
+    /// N·m·s/rad, if declared.
+    pub bearing: Option<f64>,
     /// Doc comments.
     pub docs: Vec<String>,
     /// Where it was declared.

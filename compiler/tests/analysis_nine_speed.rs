@@ -90,6 +90,7 @@ mod nine_speed {
                 name: name.to_string(),
                 role,
                 inertia,
+                bearing: None,
                 docs: Vec::new(),
                 span,
             })

@@ -257,7 +257,7 @@ fn unknown_key() {
     assert_eq!(pos(errors[0].span), loc(src, "b2", 1));
     assert_eq!(
         errors[1].message,
-        "unknown key `inertai` in member `b2` (expected `inertia`); did you mean `inertia`?"
+        "unknown key `inertai` in member `b2` (expected one of `inertia` or `bearing`); did you mean `inertia`?"
     );
     assert_eq!(pos(errors[1].span), (2, 13));
 }
@@ -509,7 +509,7 @@ member c { inertia: K }
         ),
         ("member `b` is missing key `inertia`".to_owned(), loc(src, "b {", 1)),
         (
-            "unknown key `mass` in member `b` (expected `inertia`)".to_owned(),
+            "unknown key `mass` in member `b` (expected one of `inertia` or `bearing`)".to_owned(),
             loc(src, "mass", 1),
         ),
         (

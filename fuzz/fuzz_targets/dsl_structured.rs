@@ -64,6 +64,7 @@ struct MemberDecl {
     /// A fixed member (only between the input and the last member).
     fixed: bool,
     inertia: Num,
+    bearing: Option<Num>,
 }
 
 #[derive(Arbitrary, Debug)]
@@ -166,9 +167,14 @@ impl Gearbox {
         let nm = self.members.len().clamp(3, MAX_MEMBERS);
         let member = |i: u8| format!("m{}", i as usize % nm);
         for i in 0..nm {
-            let (output, fixed, inertia) = match self.members.get(i) {
-                Some(m) => (m.output, m.fixed, m.inertia.render()),
-                None => (false, false, "0.1".into()),
+            let (output, fixed, inertia, bearing) = match self.members.get(i) {
+                Some(m) => (
+                    m.output,
+                    m.fixed,
+                    m.inertia.render(),
+                    m.bearing.map_or(String::new(), |d| format!(", bearing: {}", d.render())),
+                ),
+                None => (false, false, "0.1".into(), String::new()),
             };
             if fixed && i > 0 && i < nm - 1 && !output {
                 let _ = writeln!(s, "fixed member m{i};");
@@ -181,7 +187,7 @@ impl Gearbox {
             } else {
                 ""
             };
-            let _ = writeln!(s, "{role}member m{i} {{ inertia: {inertia} }}");
+            let _ = writeln!(s, "{role}member m{i} {{ inertia: {inertia}{bearing} }}");
         }
         for (i, g) in self.sets.iter().take(MAX_SETS).enumerate() {
             let kind = if g.double_pinion {

@@ -60,6 +60,7 @@ mod tests {
             name: name.to_string(),
             role,
             inertia: 0.01,
+            bearing: None,
             docs: Vec::new(),
             span,
         };
