@@ -1024,15 +1024,11 @@ impl<'a> Checker<'a> {
         let damping = match w.damping {
             Some(d) => d.value,
             None => {
-                let j = match from {
-                    Some(f) if !self.is_fixed(f) => members[f].inertia.min(members[to].inertia),
-                    _ => members[to].inertia,
-                };
-                let j = if self.is_fixed(to) {
-                    from.map_or(j, |f| members[f].inertia)
-                } else {
-                    j
-                };
+                // A fixed member's inertia is infinite here, so the lighter
+                // side is the one that turns.
+                let j = from.map_or(members[to].inertia, |f| {
+                    members[f].inertia.min(members[to].inertia)
+                });
                 2.0 * (stiffness.max(0.0) * j).sqrt()
             }
         };
