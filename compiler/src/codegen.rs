@@ -712,6 +712,13 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
         let i = u(x.0);
         quote!(model::MemberId(#i))
     };
+    let optional_member = |x: Option<model_id::MemberId>| match x {
+        Some(m) => {
+            let m = member_id(m);
+            quote!(Some(#m))
+        }
+        None => quote!(None),
+    };
     let curve = |c: &[(f64, f64)]| {
         let pts = c.iter().map(|&(x, y)| {
             let (x, y) = (float(x), float(y));
@@ -811,13 +818,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
     });
     let shift_elements = d.shift_elements.iter().map(|e| {
         let n = s(&e.name);
-        let from = match e.from {
-            Some(m) => {
-                let m = member_id(m);
-                quote!(Some(#m))
-            }
-            None => quote!(None),
-        };
+        let from = optional_member(e.from);
         let to = member_id(e.to);
         let command = input_id(e.command);
         let (pressure, bristle) = (state_id(e.pressure), state_id(e.bristle));
@@ -860,13 +861,7 @@ fn description_tokens(d: &OwnedDescription) -> TokenStream {
     });
     let freewheels = d.freewheels.iter().map(|f| {
         let n = s(&f.name);
-        let from = match f.from {
-            Some(m) => {
-                let m = member_id(m);
-                quote!(Some(#m))
-            }
-            None => quote!(None),
-        };
+        let from = optional_member(f.from);
         let to = member_id(f.to);
         let lock = proc_macro2::Literal::f64_suffixed(f.lock);
         let windup = state_id(f.windup);

@@ -1333,58 +1333,55 @@ fn converters(b: &mut Builder, topo: &Topology) {
     }
 }
 
-/// Viscous loads −d·ω.
+/// Viscous loads −d·ω, then the bearing drag −d·ω of the members that
+/// declare it (a load the member owns; optional, so models without it are
+/// untouched).
 fn loads(b: &mut Builder, topo: &Topology) {
     for load in &topo.loads {
-        let d = b.param(
-            format!("d_{}", load.name),
+        let h = viscous(
+            b,
+            load.member,
+            &load.name,
             load.viscous,
-            "N·m·s/rad",
             format!("viscous coefficient of load `{}`", load.name),
-        );
-        let t = b.g.mul(d, b.omega[load.member]);
-        let t = b.local(
-            format!("T_{}", load.name),
-            t,
-            "N·m",
             format!("torque taken by load `{}`", load.name),
-            Section::LoadSide,
         );
-        let li = b.index_of(t);
-        b.h.loads.push(LoadHandles {
-            viscous: b.param_index(d),
-            torque: li,
-            power: usize::MAX,
-        });
-        b.terms[load.member].push((-1.0, li));
-        b.powered.push((li, load.member));
+        b.h.loads.push(h);
     }
-    // Bearing drag −d·ω of the members that declare it: a viscous load
-    // owned by the member (optional, so models without it are untouched).
     for (mi, m) in topo.members.iter().enumerate() {
         let Some(drag) = m.bearing else { continue };
-        let d = b.param(
-            format!("d_bearing_{}", m.name),
+        let h = viscous(
+            b,
+            mi,
+            &format!("bearing_{}", m.name),
             drag,
-            "N·m·s/rad",
             format!("bearing drag of member `{}`", m.name),
-        );
-        let t = b.g.mul(d, b.omega[mi]);
-        let t = b.local(
-            format!("T_bearing_{}", m.name),
-            t,
-            "N·m",
             format!("torque taken by the bearings of member `{}`", m.name),
-            Section::LoadSide,
         );
-        let li = b.index_of(t);
-        b.h.bearings.push(LoadHandles {
-            viscous: b.param_index(d),
-            torque: li,
-            power: usize::MAX,
-        });
-        b.terms[mi].push((-1.0, li));
-        b.powered.push((li, mi));
+        b.h.bearings.push(h);
+    }
+}
+
+/// A viscous torque −d·ω on `member`: parameter `d_<name>`, local
+/// `T_<name>`, its power filled in with the element powers.
+fn viscous(
+    b: &mut Builder,
+    member: MemberId,
+    name: &str,
+    value: f64,
+    param_doc: String,
+    torque_doc: String,
+) -> LoadHandles {
+    let d = b.param(format!("d_{name}"), value, "N·m·s/rad", param_doc);
+    let t = b.g.mul(d, b.omega[member]);
+    let t = b.local(format!("T_{name}"), t, "N·m", torque_doc, Section::LoadSide);
+    let li = b.index_of(t);
+    b.terms[member].push((-1.0, li));
+    b.powered.push((li, member));
+    LoadHandles {
+        viscous: b.param_index(d),
+        torque: li,
+        power: usize::MAX,
     }
 }
 

@@ -718,10 +718,7 @@ impl ModelParser {
         } else {
             input.parse::<kw::clutch>()?;
             let name = parse_name(input)?;
-            input.parse::<kw::from>()?;
-            let from = parse_name(input)?;
-            input.parse::<kw::to>()?;
-            let to = parse_name(input)?;
+            let (from, to) = parse_from_to(input)?;
             (name, ast::ShiftKind::Clutch { from, to }, "clutch")
         };
         let owner = format!("{noun} `{}`", ast::ident_name(&name));
@@ -762,10 +759,7 @@ impl ModelParser {
                 on: parse_name(input)?,
             }
         } else {
-            input.parse::<kw::from>()?;
-            let from = parse_name(input)?;
-            input.parse::<kw::to>()?;
-            let to = parse_name(input)?;
+            let (from, to) = parse_from_to(input)?;
             ast::ShiftKind::Clutch { from, to }
         };
         let owner = format!("freewheel `{}`", ast::ident_name(&name));
@@ -791,10 +785,7 @@ impl ModelParser {
     fn converter(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
         input.parse::<kw::torque_converter>()?;
         let name = parse_name(input)?;
-        input.parse::<kw::from>()?;
-        let pump = parse_name(input)?;
-        input.parse::<kw::to>()?;
-        let turbine = parse_name(input)?;
+        let (pump, turbine) = parse_from_to(input)?;
         let owner = format!("torque converter `{}`", ast::ident_name(&name));
         let (f, span) = self.body(input, CONVERTER_KEYS, &owner, name.span(), start)?;
         let built = (|| {
@@ -854,10 +845,7 @@ impl ModelParser {
     fn shaft(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
         input.parse::<kw::shaft>()?;
         let name = parse_name(input)?;
-        input.parse::<kw::from>()?;
-        let from = parse_name(input)?;
-        input.parse::<kw::to>()?;
-        let to = parse_name(input)?;
+        let (from, to) = parse_from_to(input)?;
         let owner = format!("shaft `{}`", ast::ident_name(&name));
         let (f, span) = self.body(input, SHAFT_KEYS, &owner, name.span(), start)?;
         let built = (|| {
@@ -1209,6 +1197,14 @@ fn parse_name(input: ParseStream) -> syn::Result<Ident> {
 }
 
 /// One row of a shift matrix: `NAME: ELEMENT ELEMENT …` and its comma.
+/// `from X to Y` (the ends of a clutch, freewheel, converter or shaft).
+fn parse_from_to(input: ParseStream) -> syn::Result<(Ident, Ident)> {
+    input.parse::<kw::from>()?;
+    let from = parse_name(input)?;
+    input.parse::<kw::to>()?;
+    Ok((from, parse_name(input)?))
+}
+
 fn parse_gear(content: ParseStream) -> syn::Result<ast::Gear> {
     let (name, span) = if content.peek(LitInt) {
         let lit: LitInt = content.parse()?;

@@ -87,13 +87,8 @@ pub fn freewheel_modes(topo: &Topology, engaged: &[usize]) -> Vec<(usize, Freewh
                             .iter()
                             .find(|(e, _)| *e == i)
                             .map_or(0.0, |(_, t)| lock * t);
-                        if t > TOLERANCE {
-                            FreewheelMode::Carries(t)
-                        } else if t < -TOLERANCE {
-                            FreewheelMode::OverrunsInDrive(t)
-                        } else {
-                            FreewheelMode::Idle
-                        }
+                        by_sign(t, FreewheelMode::Carries, FreewheelMode::OverrunsInDrive)
+                            .unwrap_or(FreewheelMode::Idle)
                     }
                     None => FreewheelMode::Undecided,
                 }
@@ -103,13 +98,8 @@ pub fn freewheel_modes(topo: &Topology, engaged: &[usize]) -> Vec<(usize, Freewh
                         let se = &topo.shift_elements[i];
                         let from = se.from.map_or(0.0, |f| w[f]);
                         let slip = lock * (from - w[se.to]);
-                        if slip > TOLERANCE {
-                            FreewheelMode::WouldLock(slip)
-                        } else if slip < -TOLERANCE {
-                            FreewheelMode::Overruns(slip)
-                        } else {
-                            FreewheelMode::Still
-                        }
+                        by_sign(slip, FreewheelMode::WouldLock, FreewheelMode::Overruns)
+                            .unwrap_or(FreewheelMode::Still)
                     }
                     None => FreewheelMode::Undecided,
                 }
@@ -117,4 +107,20 @@ pub fn freewheel_modes(topo: &Topology, engaged: &[usize]) -> Vec<(usize, Freewh
             (i, mode)
         })
         .collect()
+}
+
+/// `positive(v)` above the tolerance, `negative(v)` below minus it, `None`
+/// in between (zero).
+fn by_sign(
+    v: f64,
+    positive: fn(f64) -> FreewheelMode,
+    negative: fn(f64) -> FreewheelMode,
+) -> Option<FreewheelMode> {
+    if v > TOLERANCE {
+        Some(positive(v))
+    } else if v < -TOLERANCE {
+        Some(negative(v))
+    } else {
+        None
+    }
 }
