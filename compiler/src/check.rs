@@ -28,26 +28,15 @@
 
 use crate::ast::{self, Number, ident_name};
 use crate::diagnostic::{Diagnostic, Diagnostics};
-use crate::topology::{
-    Actuation, Converter, DEFAULT_CONVERTER_SPEED_BAND, DEFAULT_FREEWHEEL_DRAG,
-    DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY, Edge, EngineData, Freewheel, FrictionData, GearData,
-    GearSetData, Hydraulic, LoadData, MemberData, MemberId, Node, ShaftData, ShiftData, Topology,
-    VehicleData, WheelData,
-};
+pub use crate::elements::clutch::{DEFAULT_MAX_PRESSURE, DEFAULT_VALVE_LAG};
+pub use crate::elements::gear_set::DEFAULT_GEARSET_STIFFNESS;
+pub use crate::elements::shaft::DEFAULT_SHAFT_RATIO;
+use crate::topology::{Edge, GearData, GearSetData, LoadData, Node, ShiftData, Topology};
 use petgraph::graph::UnGraph;
 use proc_macro2::Span;
 use std::collections::{HashMap, HashSet};
 use std::fmt::Display;
 use syn::Ident;
-
-/// Default stiffness of a gear set's compliant element, N·m/rad.
-pub const DEFAULT_GEARSET_STIFFNESS: f64 = 5e5;
-/// Default first-order lag of a shift element's pressure, s.
-pub const DEFAULT_VALVE_LAG: f64 = 0.02;
-/// Default maximum control pressure of a shift element, Pa (20 bar).
-pub const DEFAULT_MAX_PRESSURE: f64 = 20e5;
-/// Default final-drive ratio of a shaft.
-pub const DEFAULT_SHAFT_RATIO: f64 = 1.0;
 
 /// Checks a parsed model and resolves it into a [`Topology`].
 ///
@@ -93,7 +82,7 @@ pub fn check(model: &ast::Model) -> Result<Topology, Diagnostics> {
 
 /// The kinds of named items (they share one namespace).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum NameKind {
+pub(crate) enum NameKind {
     Member,
     GearSet,
     Friction,
@@ -126,28 +115,28 @@ impl NameKind {
     }
 }
 
-struct Checker<'a> {
-    model: &'a ast::Model,
-    diags: Vec<Diagnostic>,
+pub(crate) struct Checker<'a> {
+    pub(crate) model: &'a ast::Model,
+    pub(crate) diags: Vec<Diagnostic>,
     /// Every declared name: its kind and where it was first declared.
-    names: HashMap<String, (NameKind, Span)>,
+    pub(crate) names: HashMap<String, (NameKind, Span)>,
     /// First declaration of each name, per kind, as an index into its list.
-    members: HashMap<String, usize>,
-    frictions: HashMap<String, usize>,
-    shifts: HashMap<String, usize>,
-    wheels: HashMap<String, usize>,
+    pub(crate) members: HashMap<String, usize>,
+    pub(crate) frictions: HashMap<String, usize>,
+    pub(crate) shifts: HashMap<String, usize>,
+    pub(crate) wheels: HashMap<String, usize>,
     /// Names declared more than once (a reference to one is ambiguous).
-    duplicated: HashSet<String>,
+    pub(crate) duplicated: HashSet<String>,
     /// Items that an unknown name's "did you mean" suggestion names: the
     /// reference was probably meant for them.
-    suggested: HashSet<(NameKind, String)>,
+    pub(crate) suggested: HashSet<(NameKind, String)>,
     /// Whether some member is connected to no element (a free degree of
     /// freedom in every gear, so per-gear DOF errors would only repeat it).
-    unconnected_member: bool,
+    pub(crate) unconnected_member: bool,
 }
 
 impl<'a> Checker<'a> {
-    fn new(model: &'a ast::Model) -> Self {
+    pub(crate) fn new(model: &'a ast::Model) -> Self {
         Checker {
             model,
             diags: Vec::new(),
@@ -165,7 +154,7 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn error(&mut self, span: Span, message: impl Into<String>) {
+    pub(crate) fn error(&mut self, span: Span, message: impl Into<String>) {
         self.diags.push(Diagnostic::new(span, message));
     }
 
@@ -173,7 +162,7 @@ impl<'a> Checker<'a> {
 
     /// Registers every declared name; reports the second declaration of any
     /// name (in source order).
-    fn namespace(&mut self) {
+    pub(crate) fn namespace(&mut self) {
         let m = self.model;
         let mut all: Vec<(&Ident, NameKind)> = Vec::new();
         all.extend(m.members.iter().map(|x| (&x.name, NameKind::Member)));
@@ -215,7 +204,7 @@ impl<'a> Checker<'a> {
 
     /// Looks `ident` up among the items of `kind`; reports unknown names and
     /// names of the wrong kind.
-    fn resolve(&mut self, ident: &Ident, kind: NameKind) -> Option<usize> {
+    pub(crate) fn resolve(&mut self, ident: &Ident, kind: NameKind) -> Option<usize> {
         let name = ident_name(ident);
         let table = match kind {
             NameKind::Member => &self.members,
@@ -250,7 +239,7 @@ impl<'a> Checker<'a> {
 
     // -- numbers -------------------------------------------------------------
 
-    fn positive(&mut self, n: Number, what: impl Display) -> bool {
+    pub(crate) fn positive(&mut self, n: Number, what: impl Display) -> bool {
         let ok = n.value > 0.0;
         if !ok {
             self.error(n.span, format!("{what} must be positive (got {})", n.value));
@@ -258,7 +247,7 @@ impl<'a> Checker<'a> {
         ok
     }
 
-    fn non_negative(&mut self, n: Number, what: impl Display) -> bool {
+    pub(crate) fn non_negative(&mut self, n: Number, what: impl Display) -> bool {
         let ok = n.value >= 0.0;
         if !ok {
             self.error(
@@ -269,7 +258,7 @@ impl<'a> Checker<'a> {
         ok
     }
 
-    fn positive_integer(&mut self, n: Number, what: impl Display) -> bool {
+    pub(crate) fn positive_integer(&mut self, n: Number, what: impl Display) -> bool {
         let v = n.value;
         let ok = v > 0.0 && v.fract() == 0.0 && v <= f64::from(u32::MAX);
         if !ok {
@@ -283,7 +272,12 @@ impl<'a> Checker<'a> {
 
     /// Checks that a curve's x values are strictly increasing (error at the
     /// first point that is not).
-    fn increasing(&mut self, curve: &[(Number, Number)], what: &str, unit: &str) -> bool {
+    pub(crate) fn increasing(
+        &mut self,
+        curve: &[(Number, Number)],
+        what: &str,
+        unit: &str,
+    ) -> bool {
         let mut ok = true;
         for pair in curve.windows(2) {
             let (prev, next) = (pair[0].0, pair[1].0);
@@ -313,7 +307,7 @@ impl<'a> Checker<'a> {
     /// never leaves [`check`]: errors were recorded. `None` when no gear's
     /// degrees of freedom can be decided: a gear set did not resolve, or a
     /// member or gear set name is declared twice.
-    fn build(&mut self) -> Option<Topology> {
+    pub(crate) fn build(&mut self) -> Option<Topology> {
         let m = self.model;
         let members = self.check_members();
         let (input, outputs) = self.roles();
@@ -410,47 +404,10 @@ impl<'a> Checker<'a> {
         })
     }
 
-    /// Whether member `m` (an index into the declaration's members) is a
-    /// `fixed member`.
-    fn is_fixed(&self, m: usize) -> bool {
-        self.model
-            .members
-            .get(m)
-            .is_some_and(|member| member.role == ast::MemberRole::Fixed)
-    }
-
-    fn check_members(&mut self) -> Vec<MemberData> {
-        let mut out = Vec::new();
-        for member in &self.model.members {
-            let name = ident_name(&member.name);
-            // A fixed member never turns: as infinite inertia it drops out of
-            // the damping and σ1 defaults below (n²/J → 0, min(J, ∞) = J).
-            let inertia = match member.inertia {
-                Some(j) => {
-                    self.positive(j, format_args!("inertia of member `{name}`"));
-                    j.value
-                }
-                None => f64::INFINITY,
-            };
-            if let Some(d) = member.bearing {
-                self.non_negative(d, format_args!("bearing of member `{name}`"));
-            }
-            out.push(MemberData {
-                bearing: member.bearing.map(|d| d.value),
-                name,
-                role: member.role,
-                inertia,
-                docs: member.docs.clone(),
-                span: member.name.span(),
-            });
-        }
-        out
-    }
-
     /// The model's name must give a Rust identifier for the generated model
     /// type and its module ([`crate::codegen::module_name`]): `model Type;`
     /// would generate `mod type`, which does not compile.
-    fn model_name(&mut self) {
+    pub(crate) fn model_name(&mut self) {
         let name = ident_name(&self.model.name);
         let module = crate::codegen::module_name(&name);
         for (what, ident) in [("model type", &name), ("module", &module)] {
@@ -466,64 +423,15 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// Exactly one input, at least one output.
-    fn roles(&mut self) -> (Option<MemberId>, Vec<MemberId>) {
-        let m = self.model;
-        let model_name = ident_name(&m.name);
-        let mut input: Option<MemberId> = None;
-        let mut outputs = Vec::new();
-        for (i, member) in m.members.iter().enumerate() {
-            match member.role {
-                ast::MemberRole::Input => match input {
-                    None => input = Some(i),
-                    Some(first) => self.error(
-                        member.name.span(),
-                        format!(
-                            "second input member `{}`: a model has exactly one `input member` (the first is `{}`)",
-                            ident_name(&member.name),
-                            ident_name(&m.members[first].name)
-                        ),
-                    ),
-                },
-                ast::MemberRole::Output => outputs.push(i),
-                ast::MemberRole::Internal | ast::MemberRole::Fixed => {}
-            }
-        }
-        if input.is_none() {
-            self.error(
-                m.name.span(),
-                format!("model `{model_name}` has no `input member`"),
-            );
-        }
-        if outputs.is_empty() {
-            self.error(
-                m.name.span(),
-                format!("model `{model_name}` has no `output member`"),
-            );
-        }
-        (input, outputs)
-    }
-
-    /// Members that no gear set, shift element, engine, load or shaft names
+    /// Members that no element connects ([`crate::elements::Kind::connects`])
     /// (the error is left out for a member that an unknown member name's
     /// suggestion names; it is still a free degree of freedom).
-    fn unused_members(&mut self) {
+    pub(crate) fn unused_members(&mut self) {
         let m = self.model;
-        let mut used: HashSet<String> = HashSet::new();
-        for g in &m.gearsets {
-            used.extend([&g.sun, &g.carrier, &g.ring].map(ident_name));
-        }
-        for s in &m.shift_elements {
-            match &s.kind {
-                ast::ShiftKind::Clutch { from, to } => used.extend([from, to].map(ident_name)),
-                ast::ShiftKind::Brake { on } => {
-                    used.insert(ident_name(on));
-                }
-            }
-        }
-        used.extend(m.engines.iter().map(|e| ident_name(&e.member)));
-        used.extend(m.loads.iter().map(|l| ident_name(&l.member)));
-        used.extend(m.shafts.iter().map(|s| ident_name(&s.from)));
+        let used: HashSet<String> = (crate::elements::ALL.iter())
+            .flat_map(|kind| kind.connects(m))
+            .map(ident_name)
+            .collect();
         for member in &m.members {
             let name = ident_name(&member.name);
             if !used.contains(&name) {
@@ -539,750 +447,10 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn check_frictions(&mut self) -> Vec<FrictionData> {
-        let mut out = Vec::new();
-        for f in &self.model.frictions {
-            let name = ident_name(&f.name);
-            if f.curve.is_empty() {
-                self.error(
-                    f.name.span(),
-                    format!("friction curve of `{name}` needs at least one point"),
-                );
-            }
-            for &(slip, mu) in &f.curve {
-                self.non_negative(slip, format_args!("slip speed in friction `{name}`"));
-                self.positive(
-                    mu,
-                    format_args!("friction coefficient in friction `{name}`"),
-                );
-            }
-            self.increasing(&f.curve, &format!("slip speeds of friction `{name}`"), "");
-            self.positive(f.sigma0, format_args!("sigma0 of friction `{name}`"));
-            out.push(FrictionData {
-                name,
-                curve: f.curve.iter().map(|(x, y)| (x.value, y.value)).collect(),
-                sigma0: f.sigma0.value,
-            });
-        }
-        out
-    }
-
-    fn check_gearset(&mut self, g: &ast::GearSet, members: &[MemberData]) -> Option<GearSetData> {
-        let name = ident_name(&g.name);
-        let roles = [("sun", &g.sun), ("carrier", &g.carrier), ("ring", &g.ring)];
-        let mut ports = [None; 3];
-        let mut distinct = true;
-        for (i, (role, ident)) in roles.iter().enumerate() {
-            ports[i] = self.resolve(ident, NameKind::Member);
-            let member = ident_name(ident);
-            if let Some((first_role, _)) = roles[..i].iter().find(|(_, o)| ident_name(o) == member)
-            {
-                self.error(
-                    ident.span(),
-                    format!(
-                        "gear set `{name}` uses member `{member}` twice (as {first_role} and as {role})"
-                    ),
-                );
-                distinct = false;
-            }
-        }
-        let sun_ok =
-            self.positive_integer(g.teeth_sun, format_args!("sun teeth of gear set `{name}`"));
-        let ring_ok = self.positive_integer(
-            g.teeth_ring,
-            format_args!("ring teeth of gear set `{name}`"),
-        );
-        let (z_sun, z_ring) = (g.teeth_sun.value, g.teeth_ring.value);
-        let teeth_ok = sun_ok && ring_ok && z_ring > z_sun;
-        if sun_ok && ring_ok && z_ring <= z_sun {
-            self.error(
-                g.teeth_ring.span,
-                format!(
-                    "ring teeth of gear set `{name}` must exceed its sun teeth ({z_ring} ≤ {z_sun})"
-                ),
-            );
-        }
-        let stiffness = match g.stiffness {
-            Some(c) => {
-                self.positive(c, format_args!("stiffness of gear set `{name}`"));
-                c.value
-            }
-            None => DEFAULT_GEARSET_STIFFNESS,
-        };
-        if let Some(d) = g.damping {
-            self.non_negative(d, format_args!("damping of gear set `{name}`"));
-        }
-        if let Some(eta) = g.efficiency
-            && !(eta.value > 0.0 && eta.value <= 1.0)
-        {
-            self.error(
-                eta.span,
-                format!(
-                    "efficiency of gear set `{name}` must be in (0, 1] (got {})",
-                    eta.value
-                ),
-            );
-        }
-        if let Some(band) = g.loss_band {
-            self.positive(band, format_args!("loss_band of gear set `{name}`"));
-            if g.efficiency.is_none() {
-                self.error(
-                    band.span,
-                    format!("gear set `{name}` has a loss_band but no efficiency"),
-                );
-            }
-        }
-        let losses = g.efficiency.map(|eta| crate::topology::MeshLosses {
-            efficiency: eta.value,
-            band: g
-                .loss_band
-                .map_or(crate::topology::DEFAULT_LOSS_BAND, |b| b.value),
-        });
-        let [Some(a), Some(b), Some(c)] = ports else {
-            return None;
-        };
-        if !distinct || !teeth_ok {
-            return None;
-        }
-        let mut data = GearSetData {
-            name,
-            kind: g.kind,
-            ports: [a, b, c],
-            teeth: (z_sun as u32, z_ring as u32),
-            k: z_ring / z_sun,
-            stiffness,
-            damping: 0.0,
-            losses,
-            docs: g.docs.clone(),
-            span: g.span,
-        };
-        data.damping = match g.damping {
-            Some(d) => d.value,
-            None => {
-                let n = data.discrepancy_coefficients();
-                let inv_j: f64 = (0..3)
-                    .map(|i| n[i] * n[i] / members[data.ports[i]].inertia)
-                    .sum();
-                2.0 * (stiffness / inv_j).sqrt()
-            }
-        };
-        Some(data)
-    }
-
-    fn check_shift(
-        &mut self,
-        s: &ast::ShiftElement,
-        members: &[MemberData],
-        frictions: &[FrictionData],
-    ) -> Option<ShiftData> {
-        let name = ident_name(&s.name);
-        let noun = match s.kind {
-            ast::ShiftKind::Clutch { .. } => "clutch",
-            ast::ShiftKind::Brake { .. } => "brake",
-        };
-        let ends = self.shift_ends(noun, &name, &s.kind);
-        let friction = self.resolve(&s.friction, NameKind::Friction);
-        let what = |key: &str| format!("{key} of {noun} `{name}`");
-        let plates_ok = self.positive_integer(s.plates, what("plates"));
-        let radius_ok = self.positive(s.radius, what("radius"));
-        let piston_ok = self.positive(s.piston, what("piston area"));
-        let spring_ok = self.non_negative(s.spring, what("spring force"));
-        let valve_lag = match s.valve_lag {
-            Some(v) => {
-                self.positive(v, what("valve_lag"));
-                v.value
-            }
-            None => DEFAULT_VALVE_LAG,
-        };
-        let max_pressure = match s.max_pressure {
-            Some(p) => self.positive(p, what("max_pressure")).then_some(p.value),
-            None => Some(DEFAULT_MAX_PRESSURE),
-        };
-        if let Some(sigma1) = s.sigma1 {
-            self.non_negative(sigma1, what("sigma1"));
-        }
-        if let Some(d) = s.drag {
-            self.non_negative(d, what("drag"));
-        }
-        if let Some(f) = s.drag_fade {
-            self.positive(f, what("drag_fade"));
-            if s.drag.is_none() {
-                self.error(
-                    f.span,
-                    format!("{noun} `{name}` has a drag_fade but no drag"),
-                );
-            }
-        }
-        if let Some(c) = s.heat_capacity {
-            self.positive(c, what("heat_capacity"));
-        }
-        if let Some(h) = s.cooling {
-            self.non_negative(h, what("cooling"));
-        }
-        for (key, n) in [
-            ("cooling", s.cooling),
-            ("oil_temperature", s.oil_temperature),
-            ("mu_temperature", s.mu_temperature),
-        ] {
-            if let (Some(n), None) = (n, s.heat_capacity) {
-                self.error(
-                    n.span,
-                    format!(
-                        "{noun} `{name}` has a {key} but no heat_capacity (the thermal model's)"
-                    ),
-                );
-            }
-        }
-        let drag = s.drag.map(|d| crate::topology::OpenDrag {
-            viscous: d.value,
-            fade: s.drag_fade.map(|f| f.value),
-        });
-        let thermal = s.heat_capacity.map(|c| crate::topology::Thermal {
-            capacity: c.value,
-            cooling: s.cooling.map_or(0.0, |h| h.value),
-            oil: s
-                .oil_temperature
-                .map_or(crate::topology::DEFAULT_OIL_TEMPERATURE, |t| t.value),
-            mu_slope: s.mu_temperature.map(|a| a.value),
-        });
-        // Maximum clamp force; a spring stronger than the piston at full
-        // pressure means the element can never engage.
-        let clamp = match (max_pressure, piston_ok && spring_ok) {
-            (Some(p), true) => {
-                let f_max = p * s.piston.value - s.spring.value;
-                if f_max <= 0.0 {
-                    self.error(
-                        s.spring.span,
-                        format!(
-                            "spring force exceeds the maximum clamp force of {noun} `{name}` ({} N ≥ max_pressure · piston = {} N)",
-                            s.spring.value,
-                            p * s.piston.value
-                        ),
-                    );
-                    None
-                } else {
-                    Some(f_max)
-                }
-            }
-            _ => None,
-        };
-        let (from, to) = ends?;
-        let friction = friction?;
-        let sigma1 = match s.sigma1 {
-            Some(v) => v.value,
-            None => {
-                let j_min = match from {
-                    Some(f) => members[f].inertia.min(members[to].inertia),
-                    None => members[to].inertia,
-                };
-                match clamp {
-                    Some(f_n) if plates_ok && radius_ok => {
-                        let sigma0 = frictions[friction].sigma0;
-                        2.0 * (sigma0 * j_min / (f_n * s.radius.value * s.plates.value)).sqrt()
-                    }
-                    _ => 0.0,
-                }
-            }
-        };
-        Some(ShiftData {
-            name,
-            from,
-            to,
-            actuation: Actuation::Hydraulic(Hydraulic {
-                friction,
-                plates: s.plates.value,
-                radius: s.radius.value,
-                piston: s.piston.value,
-                spring: s.spring.value,
-                valve_lag,
-                max_pressure: max_pressure.unwrap_or(DEFAULT_MAX_PRESSURE),
-                sigma1,
-                drag,
-                thermal,
-            }),
-            docs: s.docs.clone(),
-            span: s.span,
-        })
-    }
-
-    /// The ends of a shift element: `(from, to)`, `from = None` for the
-    /// housing. Reports unknown members, both ends on one member and an
-    /// element that a fixed member makes pointless.
-    fn shift_ends(
-        &mut self,
-        noun: &str,
-        name: &str,
-        kind: &ast::ShiftKind,
-    ) -> Option<(Option<MemberId>, MemberId)> {
-        let ends = match kind {
-            ast::ShiftKind::Clutch { from, to } => {
-                let (f, t) = (
-                    self.resolve(from, NameKind::Member),
-                    self.resolve(to, NameKind::Member),
-                );
-                if ident_name(from) == ident_name(to) {
-                    self.error(
-                        to.span(),
-                        format!(
-                            "{noun} `{name}` cannot act: both ends are member `{}`",
-                            ident_name(to)
-                        ),
-                    );
-                    None
-                } else {
-                    f.zip(t).map(|(f, t)| (Some(f), t))
-                }
-            }
-            ast::ShiftKind::Brake { on } => self.resolve(on, NameKind::Member).map(|t| (None, t)),
-        };
-        match (kind, ends) {
-            (ast::ShiftKind::Brake { on }, Some((_, t))) if self.is_fixed(t) => {
-                self.error(
-                    on.span(),
-                    format!(
-                        "{noun} `{name}` acts on fixed member `{}`, which the housing already holds",
-                        ident_name(on)
-                    ),
-                );
-                None
-            }
-            (ast::ShiftKind::Clutch { from, .. }, Some((Some(f), t)))
-                if self.is_fixed(f) && self.is_fixed(t) =>
-            {
-                self.error(
-                    from.span(),
-                    format!("{noun} `{name}` joins two fixed members: it can never slip"),
-                );
-                None
-            }
-            (_, ends) => ends,
-        }
-    }
-
-    /// A torque converter: pump and turbine two different members, neither
-    /// fixed; both tables over SR strictly increasing from 0 to 1; K* > 0
-    /// below SR = 1 and 0 at it; TR > 0 with TR·SR ≤ 1 (the converter's
-    /// efficiency) at every point.
-    fn check_converter(&mut self, c: &ast::Converter) -> Option<ShiftData> {
-        let name = ident_name(&c.name);
-        let ends = self.shift_ends(
-            "torque converter",
-            &name,
-            &ast::ShiftKind::Clutch {
-                from: c.pump.clone(),
-                to: c.turbine.clone(),
-            },
-        );
-        let ends = ends.filter(|&(from, to)| {
-            let fixed = [from, Some(to)]
-                .into_iter()
-                .flatten()
-                .find(|&m| self.is_fixed(m));
-            if let Some(m) = fixed {
-                let ident = if Some(m) == from { &c.pump } else { &c.turbine };
-                self.error(
-                    ident.span(),
-                    format!(
-                        "torque converter `{name}` ends on fixed member `{}`: pump and turbine must turn",
-                        ident_name(ident)
-                    ),
-                );
-            }
-            fixed.is_none()
-        });
-        let mut ok = true;
-        for (key, table) in [
-            ("torque_factor", &c.torque_factor),
-            ("torque_ratio", &c.torque_ratio),
-        ] {
-            let what = format!("the speed ratios of {key} of torque converter `{name}`");
-            ok &= self.increasing(table, &what, "");
-            let (first, last) = (table.first(), table.last());
-            if let (Some(first), Some(last)) = (first, last) {
-                if first.0.value != 0.0 || last.0.value != 1.0 || table.len() < 2 {
-                    self.error(
-                        last.0.span,
-                        format!(
-                            "{key} of torque converter `{name}` must run from speed ratio 0 to 1 (got {} to {})",
-                            first.0.value, last.0.value
-                        ),
-                    );
-                    ok = false;
-                }
-            } else {
-                ok = false;
-            }
-        }
-        let n = c.torque_factor.len();
-        for (i, &(sr, k)) in c.torque_factor.iter().enumerate() {
-            if i + 1 == n && sr.value == 1.0 && k.value != 0.0 {
-                self.error(
-                    k.span,
-                    format!(
-                        "torque_factor of torque converter `{name}` must be 0 at speed ratio 1 (equal speeds pass no torque), got {}",
-                        k.value
-                    ),
-                );
-                ok = false;
-            } else if i + 1 < n && k.value <= 0.0 {
-                self.error(
-                    k.span,
-                    format!(
-                        "torque_factor of torque converter `{name}` must be positive below speed ratio 1 (got {} at {})",
-                        k.value, sr.value
-                    ),
-                );
-                ok = false;
-            }
-        }
-        for &(sr, tr) in &c.torque_ratio {
-            if tr.value <= 0.0 || tr.value * sr.value > 1.0 {
-                self.error(
-                    tr.span,
-                    format!(
-                        "torque_ratio of torque converter `{name}` must be positive with torque ratio × speed ratio ≤ 1 (the efficiency), got {} at {}",
-                        tr.value, sr.value
-                    ),
-                );
-                ok = false;
-            }
-        }
-        let speed_band = match c.speed_band {
-            Some(e) => {
-                ok &= self.positive(e, format!("speed_band of torque converter `{name}`"));
-                e.value
-            }
-            None => DEFAULT_CONVERTER_SPEED_BAND,
-        };
-        let (from, to) = ends?;
-        let points = |t: &[(Number, Number)]| t.iter().map(|p| (p.0.value, p.1.value)).collect();
-        ok.then(|| ShiftData {
-            name,
-            from,
-            to,
-            actuation: Actuation::Converter(Converter {
-                torque_factor: points(&c.torque_factor),
-                torque_ratio: points(&c.torque_ratio),
-                speed_band,
-            }),
-            docs: c.docs.clone(),
-            span: c.span,
-        })
-    }
-
-    /// A one-way clutch: capacity > 0, 0 < drag < capacity, locking
-    /// direction `backward` or `forward`; default stiffness and a critically
-    /// damped sprag mode against the lighter of its members.
-    fn check_freewheel(&mut self, w: &ast::Freewheel, members: &[MemberData]) -> Option<ShiftData> {
-        let name = ident_name(&w.name);
-        let ends = self.shift_ends("freewheel", &name, &w.kind);
-        let what = |key: &str| format!("{key} of freewheel `{name}`");
-        let lock = match &w.locks {
-            None => Some(1.0),
-            Some(d) if ident_name(d) == "backward" => Some(1.0),
-            Some(d) if ident_name(d) == "forward" => Some(-1.0),
-            Some(d) => {
-                self.error(
-                    d.span(),
-                    format!(
-                        "locks of freewheel `{name}` must be `backward` or `forward` (the rotation of `to` it blocks), found `{}`",
-                        ident_name(d)
-                    ),
-                );
-                None
-            }
-        };
-        let capacity_ok = self.positive(w.capacity, what("capacity"));
-        let drag = match w.drag {
-            Some(d) => {
-                let ok = self.positive(d, what("drag"));
-                if ok && capacity_ok && d.value >= w.capacity.value {
-                    self.error(
-                        d.span,
-                        format!(
-                            "drag of freewheel `{name}` must be below its capacity ({} N·m ≥ {} N·m)",
-                            d.value, w.capacity.value
-                        ),
-                    );
-                }
-                d.value
-            }
-            None => DEFAULT_FREEWHEEL_DRAG.min(0.5 * w.capacity.value),
-        };
-        let stiffness = match w.stiffness {
-            Some(c) => {
-                self.positive(c, what("stiffness"));
-                c.value
-            }
-            None => DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY * w.capacity.value,
-        };
-        if let Some(d) = w.damping {
-            self.non_negative(d, what("damping"));
-        }
-        let (from, to) = ends?;
-        let lock = lock?;
-        let damping = match w.damping {
-            Some(d) => d.value,
-            None => {
-                // A fixed member's inertia is infinite here, so the lighter
-                // side is the one that turns.
-                let j = from.map_or(members[to].inertia, |f| {
-                    members[f].inertia.min(members[to].inertia)
-                });
-                2.0 * (stiffness.max(0.0) * j).sqrt()
-            }
-        };
-        Some(ShiftData {
-            name,
-            from,
-            to,
-            actuation: Actuation::Freewheel(Freewheel {
-                lock,
-                capacity: w.capacity.value,
-                drag,
-                stiffness,
-                damping,
-                band: Freewheel::default_band(w.capacity.value, drag),
-            }),
-            docs: w.docs.clone(),
-            span: w.span,
-        })
-    }
-
-    /// At most one engine, driving the input member.
-    fn check_engine(&mut self, input: Option<MemberId>) -> Option<EngineData> {
-        let m = self.model;
-        let mut result = None;
-        for (i, e) in m.engines.iter().enumerate() {
-            if i > 0 {
-                self.error(e.span, "second engine: a model has at most one engine");
-            }
-            let member = self.resolve(&e.member, NameKind::Member);
-            if let (Some(member), Some(input)) = (member, input)
-                && member != input
-            {
-                self.error(
-                    e.member.span(),
-                    format!(
-                        "the engine must drive the input member `{}`, not `{}`",
-                        ident_name(&m.members[input].name),
-                        ident_name(&e.member)
-                    ),
-                );
-            }
-            if e.torque.is_empty() {
-                self.error(e.span, "engine torque curve needs at least one point");
-            }
-            self.increasing(&e.torque, "engine speeds", " rpm");
-            if i == 0 {
-                result = member.map(|member| EngineData {
-                    member,
-                    curve: e
-                        .torque
-                        .iter()
-                        .map(|(rpm, t)| (rpm.value * std::f64::consts::PI / 30.0, t.value))
-                        .collect(),
-                    docs: e.docs.clone(),
-                });
-            }
-        }
-        result
-    }
-
-    fn check_load(&mut self, l: &ast::Load) -> Option<LoadData> {
-        let name = ident_name(&l.name);
-        let member = self.resolve(&l.member, NameKind::Member);
-        if member.is_some_and(|m| self.is_fixed(m)) {
-            self.error(
-                l.member.span(),
-                format!(
-                    "load `{name}` acts on fixed member `{}`, which never turns",
-                    ident_name(&l.member)
-                ),
-            );
-        }
-        self.non_negative(
-            l.viscous,
-            format_args!("viscous coefficient of load `{name}`"),
-        );
-        Some(LoadData {
-            name,
-            member: member?,
-            viscous: l.viscous.value,
-        })
-    }
-
-    fn check_wheels(&mut self) -> Vec<WheelData> {
-        let mut out = Vec::new();
-        for w in &self.model.wheels {
-            let name = ident_name(&w.name);
-            let what = |key: &str| format!("{key} of wheel `{name}`");
-            self.positive(w.inertia, what("inertia"));
-            self.positive(w.radius, what("radius"));
-            self.non_negative(w.rolling, what("rolling resistance"));
-            let t = &w.tire;
-            self.positive(t.b, what("tire coefficient b"));
-            self.positive(t.c, what("tire coefficient c"));
-            self.positive(t.d, what("tire coefficient d"));
-            self.positive(t.v_min, what("tire v_min"));
-            out.push(WheelData {
-                name,
-                inertia: w.inertia.value,
-                radius: w.radius.value,
-                rolling: w.rolling.value,
-                tire: [t.b.value, t.c.value, t.d.value, t.e.value, t.v_min.value],
-            });
-        }
-        out
-    }
-
-    /// Shafts go from a member to a wheel; every wheel is driven by exactly one.
-    fn check_shafts(&mut self) -> Vec<ShaftData> {
-        let m = self.model;
-        let mut out = Vec::new();
-        let mut driven_by: HashMap<usize, String> = HashMap::new();
-        for s in &m.shafts {
-            let name = ident_name(&s.name);
-            let from = self.resolve(&s.from, NameKind::Member);
-            if from.is_some_and(|m| self.is_fixed(m)) {
-                self.error(
-                    s.from.span(),
-                    format!(
-                        "shaft `{name}` starts at fixed member `{}`, which never turns",
-                        ident_name(&s.from)
-                    ),
-                );
-            }
-            let to = self.resolve(&s.to, NameKind::Wheel);
-            if let Some(wheel) = to {
-                if let Some(first) = driven_by.get(&wheel) {
-                    let message = format!(
-                        "wheel `{}` is already driven by shaft `{first}`; each wheel is driven by exactly one shaft",
-                        ident_name(&s.to)
-                    );
-                    self.error(s.to.span(), message);
-                } else {
-                    driven_by.insert(wheel, name.clone());
-                }
-            }
-            self.positive(s.stiffness, format_args!("stiffness of shaft `{name}`"));
-            self.non_negative(s.damping, format_args!("damping of shaft `{name}`"));
-            let ratio = match s.ratio {
-                Some(r) => {
-                    self.positive(r, format_args!("ratio of shaft `{name}`"));
-                    r.value
-                }
-                None => DEFAULT_SHAFT_RATIO,
-            };
-            if let (Some(from), Some(to)) = (from, to) {
-                out.push(ShaftData {
-                    name,
-                    from,
-                    to,
-                    stiffness: s.stiffness.value,
-                    damping: s.damping.value,
-                    ratio,
-                });
-            }
-        }
-        for (i, w) in m.wheels.iter().enumerate() {
-            let wheel = ident_name(&w.name);
-            if self.wheels.get(&wheel) == Some(&i)
-                && !driven_by.contains_key(&i)
-                && !self.suggested.contains(&(NameKind::Wheel, wheel))
-            {
-                self.error(
-                    w.name.span(),
-                    format!("wheel `{}` is not driven by any shaft", ident_name(&w.name)),
-                );
-            }
-        }
-        out
-    }
-
-    /// At most one vehicle; it carries every wheel, and wheels need it.
-    fn check_vehicles(&mut self) -> Option<VehicleData> {
-        let m = self.model;
-        let mut result = None;
-        for (i, v) in m.vehicles.iter().enumerate() {
-            let name = ident_name(&v.name);
-            if i > 0 {
-                self.error(
-                    v.name.span(),
-                    format!("second vehicle `{name}`: a model has at most one vehicle"),
-                );
-            }
-            let what = |key: &str| format!("{key} of vehicle `{name}`");
-            self.positive(v.mass, what("mass"));
-            let wheelbase_ok = self.positive(v.wheelbase, what("wheelbase"));
-            let (a, l) = (v.cg_to_front.value, v.wheelbase.value);
-            if wheelbase_ok && !(a > 0.0 && a < l) {
-                self.error(
-                    v.cg_to_front.span,
-                    format!("cg_to_front of vehicle `{name}` must lie strictly between 0 and the wheelbase {l} (got {a})"),
-                );
-            }
-            self.non_negative(v.cg_height, what("cg_height"));
-            self.non_negative(v.drag, what("drag"));
-            let front = self.resolve(&v.front, NameKind::Wheel);
-            let rear = self.resolve(&v.rear, NameKind::Wheel);
-            if let (Some(f), Some(r)) = (front, rear)
-                && f == r
-            {
-                self.error(
-                    v.rear.span(),
-                    format!(
-                        "vehicle `{name}` uses wheel `{}` for both axles",
-                        ident_name(&v.rear)
-                    ),
-                );
-            }
-            if i == 0 {
-                result = front.zip(rear).map(|(front, rear)| VehicleData {
-                    name,
-                    mass: v.mass.value,
-                    wheelbase: v.wheelbase.value,
-                    cg_to_front: v.cg_to_front.value,
-                    cg_height: v.cg_height.value,
-                    drag: v.drag.value,
-                    front,
-                    rear,
-                });
-            }
-        }
-        // Wheels the vehicle does not carry.
-        let carried: HashSet<String> = m
-            .vehicles
-            .first()
-            .map(|v| [&v.front, &v.rear].map(ident_name).into_iter().collect())
-            .unwrap_or_default();
-        for w in &m.wheels {
-            let wheel = ident_name(&w.name);
-            match m.vehicles.first() {
-                None => self.error(
-                    w.name.span(),
-                    format!("wheel `{wheel}` needs a `vehicle` (none is declared)"),
-                ),
-                Some(v)
-                    if !carried.contains(&wheel)
-                        && !self.suggested.contains(&(NameKind::Wheel, wheel.clone())) =>
-                {
-                    let message = format!(
-                        "wheel `{wheel}` is not an axle of vehicle `{}` (its `front` or `rear`)",
-                        ident_name(&v.name)
-                    );
-                    self.error(w.name.span(), message);
-                }
-                Some(_) => {}
-            }
-        }
-        result
-    }
-
     /// At most one shift matrix; every gear names distinct, known elements.
     /// Gears that do not resolve are left out of the result (their errors
     /// are reported), so the rest can still be analysed.
-    fn check_gears(&mut self) -> Vec<GearData> {
+    pub(crate) fn check_gears(&mut self) -> Vec<GearData> {
         let m = self.model;
         let mut result = Vec::new();
         for (block, matrix) in m.gears.iter().enumerate() {
@@ -1331,7 +499,7 @@ impl<'a> Checker<'a> {
 }
 
 /// First index of every name in declaration order.
-fn first_indices<'i>(names: impl Iterator<Item = &'i Ident>) -> HashMap<String, usize> {
+pub(crate) fn first_indices<'i>(names: impl Iterator<Item = &'i Ident>) -> HashMap<String, usize> {
     let mut map = HashMap::new();
     for (i, ident) in names.enumerate() {
         map.entry(ident_name(ident)).or_insert(i);

@@ -20,6 +20,7 @@ pub mod check;
 pub mod codegen;
 pub mod describe;
 pub mod diagnostic;
+pub mod elements;
 pub mod equations;
 pub mod interpret;
 pub mod listing;

@@ -63,6 +63,7 @@
 
 use crate::ast::{self, Number};
 use crate::diagnostic::{Diagnostic, Diagnostics};
+use crate::elements;
 use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
 use std::collections::HashMap;
 use std::str::FromStr;
@@ -70,7 +71,7 @@ use syn::ext::IdentExt;
 use syn::parse::{ParseStream, Parser};
 use syn::{Attribute, Error, Ident, LitFloat, LitInt, Token, braced, bracketed, parenthesized};
 
-mod kw {
+pub(crate) mod kw {
     syn::custom_keyword!(model);
     syn::custom_keyword!(input);
     syn::custom_keyword!(output);
@@ -93,26 +94,14 @@ mod kw {
     syn::custom_keyword!(to);
 }
 
-/// The item keywords, for "expected one of" messages and suggestions.
-const ITEM_KEYWORDS: &[&str] = &[
-    "model",
-    "const",
-    "input",
-    "output",
-    "member",
-    "gearset",
-    "friction",
-    "brake",
-    "clutch",
-    "freewheel",
-    "torque_converter",
-    "engine",
-    "load",
-    "shaft",
-    "wheel",
-    "vehicle",
-    "gears",
-];
+/// The item keywords, for "expected one of" messages and suggestions: the
+/// header, constants, every element kind's and the shift matrix's.
+fn item_keywords() -> Vec<&'static str> {
+    let mut words = vec!["model", "const"];
+    words.extend(elements::ALL.iter().flat_map(|kind| kind.keywords()));
+    words.push("gears");
+    words
+}
 
 /// Parses a declaration from source text (a `.gear` file).
 ///
@@ -202,7 +191,7 @@ fn split_items(tokens: TokenStream) -> Vec<RawItem> {
 
 /// What a key's value looks like.
 #[derive(Clone, Copy)]
-enum Kind {
+pub(crate) enum ValueKind {
     /// A constant expression.
     Number,
     /// A name (member, wheel, friction material).
@@ -216,13 +205,13 @@ enum Kind {
 }
 
 /// One key an item's body accepts.
-struct Key {
-    name: &'static str,
-    kind: Kind,
-    required: bool,
+pub(crate) struct Key {
+    pub(crate) name: &'static str,
+    pub(crate) kind: ValueKind,
+    pub(crate) required: bool,
 }
 
-const fn req(name: &'static str, kind: Kind) -> Key {
+pub(crate) const fn req(name: &'static str, kind: ValueKind) -> Key {
     Key {
         name,
         kind,
@@ -230,7 +219,7 @@ const fn req(name: &'static str, kind: Kind) -> Key {
     }
 }
 
-const fn opt(name: &'static str, kind: Kind) -> Key {
+pub(crate) const fn opt(name: &'static str, kind: ValueKind) -> Key {
     Key {
         name,
         kind,
@@ -238,79 +227,8 @@ const fn opt(name: &'static str, kind: Kind) -> Key {
     }
 }
 
-const MEMBER_KEYS: &[Key] = &[req("inertia", Kind::Number), opt("bearing", Kind::Number)];
-const FIXED_MEMBER_KEYS: &[Key] = &[];
-const GEARSET_KEYS: &[Key] = &[
-    req("sun", Kind::Name),
-    req("carrier", Kind::Name),
-    req("ring", Kind::Name),
-    req("teeth", Kind::Teeth),
-    opt("stiffness", Kind::Number),
-    opt("damping", Kind::Number),
-    opt("efficiency", Kind::Number),
-    opt("loss_band", Kind::Number),
-];
-const FRICTION_KEYS: &[Key] = &[req("curve", Kind::Curve), req("sigma0", Kind::Number)];
-const SHIFT_KEYS: &[Key] = &[
-    req("friction", Kind::Name),
-    req("plates", Kind::Number),
-    req("radius", Kind::Number),
-    req("piston", Kind::Number),
-    req("spring", Kind::Number),
-    opt("valve_lag", Kind::Number),
-    opt("max_pressure", Kind::Number),
-    opt("sigma1", Kind::Number),
-    opt("drag", Kind::Number),
-    opt("drag_fade", Kind::Number),
-    opt("heat_capacity", Kind::Number),
-    opt("cooling", Kind::Number),
-    opt("oil_temperature", Kind::Number),
-    opt("mu_temperature", Kind::Number),
-];
-const FREEWHEEL_KEYS: &[Key] = &[
-    req("capacity", Kind::Number),
-    opt("locks", Kind::Name),
-    opt("drag", Kind::Number),
-    opt("stiffness", Kind::Number),
-    opt("damping", Kind::Number),
-];
-const CONVERTER_KEYS: &[Key] = &[
-    req("torque_factor", Kind::Curve),
-    req("torque_ratio", Kind::Curve),
-    opt("speed_band", Kind::Number),
-];
-const ENGINE_KEYS: &[Key] = &[req("torque", Kind::Curve)];
-const LOAD_KEYS: &[Key] = &[req("viscous", Kind::Number)];
-const SHAFT_KEYS: &[Key] = &[
-    req("stiffness", Kind::Number),
-    req("damping", Kind::Number),
-    opt("ratio", Kind::Number),
-];
-const TIRE_KEYS: &[Key] = &[
-    req("b", Kind::Number),
-    req("c", Kind::Number),
-    req("d", Kind::Number),
-    req("e", Kind::Number),
-    req("v_min", Kind::Number),
-];
-const WHEEL_KEYS: &[Key] = &[
-    req("inertia", Kind::Number),
-    req("radius", Kind::Number),
-    req("rolling", Kind::Number),
-    req("tire", Kind::Table(TIRE_KEYS)),
-];
-const VEHICLE_KEYS: &[Key] = &[
-    req("mass", Kind::Number),
-    req("wheelbase", Kind::Number),
-    req("cg_to_front", Kind::Number),
-    req("cg_height", Kind::Number),
-    req("drag", Kind::Number),
-    req("front", Kind::Name),
-    req("rear", Kind::Name),
-];
-
 /// A parsed value.
-enum Value {
+pub(crate) enum Value {
     Number(Number),
     Name(Ident),
     Teeth(Number, Number),
@@ -322,44 +240,44 @@ enum Value {
 /// are absent (their error is already recorded), so an item is only built
 /// when every required value is here.
 #[derive(Default)]
-struct Fields {
-    values: Vec<(&'static str, Value)>,
+pub(crate) struct Fields {
+    pub(crate) values: Vec<(&'static str, Value)>,
 }
 
 impl Fields {
-    fn get(&self, key: &str) -> Option<&Value> {
+    pub(crate) fn get(&self, key: &str) -> Option<&Value> {
         self.values.iter().find(|(k, _)| *k == key).map(|(_, v)| v)
     }
 
-    fn number(&self, key: &str) -> Option<Number> {
+    pub(crate) fn number(&self, key: &str) -> Option<Number> {
         match self.get(key) {
             Some(Value::Number(n)) => Some(*n),
             _ => None,
         }
     }
 
-    fn name(&self, key: &str) -> Option<Ident> {
+    pub(crate) fn name(&self, key: &str) -> Option<Ident> {
         match self.get(key) {
             Some(Value::Name(i)) => Some(i.clone()),
             _ => None,
         }
     }
 
-    fn teeth(&self, key: &str) -> Option<(Number, Number)> {
+    pub(crate) fn teeth(&self, key: &str) -> Option<(Number, Number)> {
         match self.get(key) {
             Some(Value::Teeth(a, b)) => Some((*a, *b)),
             _ => None,
         }
     }
 
-    fn curve(&self, key: &str) -> Option<Vec<(Number, Number)>> {
+    pub(crate) fn curve(&self, key: &str) -> Option<Vec<(Number, Number)>> {
         match self.get(key) {
             Some(Value::Curve(c)) => Some(c.clone()),
             _ => None,
         }
     }
 
-    fn table(&self, key: &str) -> Option<&Fields> {
+    pub(crate) fn table(&self, key: &str) -> Option<&Fields> {
         match self.get(key) {
             Some(Value::Table(t)) => Some(t),
             _ => None,
@@ -371,34 +289,34 @@ impl Fields {
 // The model parser
 
 #[derive(Default)]
-struct ModelParser {
-    diags: Vec<Diagnostic>,
-    consts: HashMap<String, f64>,
-    header: Option<(Vec<String>, syn::Visibility, Ident)>,
+pub(crate) struct ModelParser {
+    pub(crate) diags: Vec<Diagnostic>,
+    pub(crate) consts: HashMap<String, f64>,
+    pub(crate) header: Option<(Vec<String>, syn::Visibility, Ident)>,
     /// Whether an item other than the header was seen (the header must come first).
-    seen_item: bool,
+    pub(crate) seen_item: bool,
     /// Whether a (possibly malformed) header was seen.
-    header_attempted: bool,
-    members: Vec<ast::Member>,
-    gearsets: Vec<ast::GearSet>,
-    frictions: Vec<ast::FrictionMaterial>,
-    shift_elements: Vec<ast::ShiftElement>,
-    freewheels: Vec<ast::Freewheel>,
-    converters: Vec<ast::Converter>,
-    engines: Vec<ast::Engine>,
-    loads: Vec<ast::Load>,
-    shafts: Vec<ast::Shaft>,
-    wheels: Vec<ast::Wheel>,
-    vehicles: Vec<ast::Vehicle>,
-    gears: Vec<ast::ShiftMatrix>,
+    pub(crate) header_attempted: bool,
+    pub(crate) members: Vec<ast::Member>,
+    pub(crate) gearsets: Vec<ast::GearSet>,
+    pub(crate) frictions: Vec<ast::FrictionMaterial>,
+    pub(crate) shift_elements: Vec<ast::ShiftElement>,
+    pub(crate) freewheels: Vec<ast::Freewheel>,
+    pub(crate) converters: Vec<ast::Converter>,
+    pub(crate) engines: Vec<ast::Engine>,
+    pub(crate) loads: Vec<ast::Load>,
+    pub(crate) shafts: Vec<ast::Shaft>,
+    pub(crate) wheels: Vec<ast::Wheel>,
+    pub(crate) vehicles: Vec<ast::Vehicle>,
+    pub(crate) gears: Vec<ast::ShiftMatrix>,
 }
 
 impl ModelParser {
-    fn push(&mut self, span: Span, message: impl Into<String>) {
+    pub(crate) fn push(&mut self, span: Span, message: impl Into<String>) {
         self.diags.push(Diagnostic::new(span, message));
     }
 
-    fn push_error(&mut self, error: Error) {
+    pub(crate) fn push_error(&mut self, error: Error) {
         for e in error {
             self.diags.push(Diagnostic::new(e.span(), e.to_string()));
         }
@@ -427,7 +345,7 @@ impl ModelParser {
     }
 
     /// Assembles the model, or returns every error in source order.
-    fn finish(mut self, first_span: Span) -> Result<ast::Model, Diagnostics> {
+    pub(crate) fn finish(mut self, first_span: Span) -> Result<ast::Model, Diagnostics> {
         let header = self.header.take();
         if header.is_none() && !self.header_attempted {
             self.push(
@@ -461,7 +379,7 @@ impl ModelParser {
         }
     }
 
-    fn parse_item(&mut self, input: ParseStream) -> syn::Result<()> {
+    pub(crate) fn parse_item(&mut self, input: ParseStream) -> syn::Result<()> {
         if input.peek(Token![#]) && input.peek2(Token![!]) {
             for attr in input.call(Attribute::parse_inner)? {
                 self.push(
@@ -487,32 +405,8 @@ impl ModelParser {
             return self.constant(input);
         }
         self.seen_item = true;
-        if input.peek(kw::input)
-            || input.peek(kw::output)
-            || input.peek(kw::member)
-            || (input.peek(kw::fixed) && input.peek2(kw::member))
-        {
-            self.member(input, docs, start)
-        } else if input.peek(kw::gearset) {
-            self.gearset(input, docs, start)
-        } else if input.peek(kw::friction) {
-            self.friction(input, docs, start)
-        } else if input.peek(kw::brake) || input.peek(kw::clutch) {
-            self.shift_element(input, docs, start)
-        } else if input.peek(kw::freewheel) {
-            self.freewheel(input, docs, start)
-        } else if input.peek(kw::torque_converter) {
-            self.converter(input, docs, start)
-        } else if input.peek(kw::engine) {
-            self.engine(input, docs, start)
-        } else if input.peek(kw::load) {
-            self.load(input, docs, start)
-        } else if input.peek(kw::shaft) {
-            self.shaft(input, docs, start)
-        } else if input.peek(kw::wheel) {
-            self.wheel(input, docs, start)
-        } else if input.peek(kw::vehicle) {
-            self.vehicle(input, docs, start)
+        if let Some(kind) = elements::Kind::peek(input) {
+            kind.parse(self, input, docs, start)
         } else if input.peek(kw::gears) {
             self.gears(input)
         } else {
@@ -521,7 +415,7 @@ impl ModelParser {
     }
 
     /// Collects `///` doc comments; any other attribute is an error.
-    fn docs(&mut self, attrs: &[Attribute]) -> Vec<String> {
+    pub(crate) fn docs(&mut self, attrs: &[Attribute]) -> Vec<String> {
         let mut docs = Vec::new();
         for attr in attrs {
             let doc = match &attr.meta {
@@ -548,7 +442,7 @@ impl ModelParser {
     }
 
     /// `model Name;`
-    fn header(
+    pub(crate) fn header(
         &mut self,
         input: ParseStream,
         docs: Vec<String>,
@@ -573,7 +467,7 @@ impl ModelParser {
     }
 
     /// `const NAME = expr;`
-    fn constant(&mut self, input: ParseStream) -> syn::Result<()> {
+    pub(crate) fn constant(&mut self, input: ParseStream) -> syn::Result<()> {
         input.parse::<Token![const]>()?;
         let name = parse_name(input)?;
         input.parse::<Token![=]>()?;
@@ -592,333 +486,8 @@ impl ModelParser {
         Ok(())
     }
 
-    /// `[input|output] member NAME { inertia }` or `fixed member NAME;`
-    fn member(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        let role = if input.peek(kw::input) {
-            input.parse::<kw::input>()?;
-            ast::MemberRole::Input
-        } else if input.peek(kw::output) {
-            input.parse::<kw::output>()?;
-            ast::MemberRole::Output
-        } else if input.peek(kw::fixed) {
-            input.parse::<kw::fixed>()?;
-            ast::MemberRole::Fixed
-        } else {
-            ast::MemberRole::Internal
-        };
-        input.parse::<kw::member>()?;
-        let name = parse_name(input)?;
-        if role == ast::MemberRole::Fixed {
-            let owner = format!("fixed member `{}`", ast::ident_name(&name));
-            // A held member has no keys; a body is read only to name what in
-            // it is not allowed (`inertia` of a member that never turns).
-            if input.peek(syn::token::Brace) {
-                self.body(input, FIXED_MEMBER_KEYS, &owner, name.span(), start)?;
-            } else {
-                input.parse::<Token![;]>()?;
-            }
-            self.members.push(ast::Member {
-                docs,
-                name,
-                role,
-                inertia: None,
-                bearing: None,
-            });
-            return Ok(());
-        }
-        let owner = format!("member `{}`", ast::ident_name(&name));
-        let (f, _) = self.body(input, MEMBER_KEYS, &owner, name.span(), start)?;
-        if let Some(inertia) = f.number("inertia") {
-            self.members.push(ast::Member {
-                docs,
-                name,
-                role,
-                inertia: Some(inertia),
-                bearing: f.number("bearing"),
-            });
-        }
-        Ok(())
-    }
-
-    /// `gearset NAME: simple|double_pinion { sun, carrier, ring, teeth, [stiffness], [damping] }`
-    fn gearset(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::gearset>()?;
-        let name = parse_name(input)?;
-        input.parse::<Token![:]>()?;
-        let kind_ident = Ident::parse_any(input)?;
-        let kind = match kind_ident.to_string().as_str() {
-            "simple" => Some(ast::GearSetKind::Simple),
-            "double_pinion" => Some(ast::GearSetKind::DoublePinion),
-            other => {
-                self.push(
-                    kind_ident.span(),
-                    format!(
-                        "unknown gear-set kind `{other}` (expected `simple` or `double_pinion`)"
-                    ),
-                );
-                None
-            }
-        };
-        let owner = format!("gear set `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, GEARSET_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            let (teeth_sun, teeth_ring) = f.teeth("teeth")?;
-            Some(ast::GearSet {
-                docs,
-                name,
-                kind: kind?,
-                sun: f.name("sun")?,
-                carrier: f.name("carrier")?,
-                ring: f.name("ring")?,
-                teeth_sun,
-                teeth_ring,
-                stiffness: f.number("stiffness"),
-                damping: f.number("damping"),
-                efficiency: f.number("efficiency"),
-                loss_band: f.number("loss_band"),
-                span,
-            })
-        })();
-        self.gearsets.extend(built);
-        Ok(())
-    }
-
-    /// `friction NAME { curve, sigma0 }`
-    fn friction(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::friction>()?;
-        let name = parse_name(input)?;
-        let owner = format!("friction `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, FRICTION_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            Some(ast::FrictionMaterial {
-                docs,
-                name,
-                curve: f.curve("curve")?,
-                sigma0: f.number("sigma0")?,
-                span,
-            })
-        })();
-        self.frictions.extend(built);
-        Ok(())
-    }
-
-    /// `brake NAME on MEMBER { … }` or `clutch NAME from MEMBER to MEMBER { … }`
-    fn shift_element(
-        &mut self,
-        input: ParseStream,
-        docs: Vec<String>,
-        start: Span,
-    ) -> syn::Result<()> {
-        let (name, kind, noun) = if input.peek(kw::brake) {
-            input.parse::<kw::brake>()?;
-            let name = parse_name(input)?;
-            input.parse::<kw::on>()?;
-            let on = parse_name(input)?;
-            (name, ast::ShiftKind::Brake { on }, "brake")
-        } else {
-            input.parse::<kw::clutch>()?;
-            let name = parse_name(input)?;
-            let (from, to) = parse_from_to(input)?;
-            (name, ast::ShiftKind::Clutch { from, to }, "clutch")
-        };
-        let owner = format!("{noun} `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, SHIFT_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            Some(ast::ShiftElement {
-                docs,
-                name,
-                kind,
-                friction: f.name("friction")?,
-                plates: f.number("plates")?,
-                radius: f.number("radius")?,
-                piston: f.number("piston")?,
-                spring: f.number("spring")?,
-                valve_lag: f.number("valve_lag"),
-                max_pressure: f.number("max_pressure"),
-                sigma1: f.number("sigma1"),
-                drag: f.number("drag"),
-                drag_fade: f.number("drag_fade"),
-                heat_capacity: f.number("heat_capacity"),
-                cooling: f.number("cooling"),
-                oil_temperature: f.number("oil_temperature"),
-                mu_temperature: f.number("mu_temperature"),
-                span,
-            })
-        })();
-        self.shift_elements.extend(built);
-        Ok(())
-    }
-
-    /// `freewheel NAME on MEMBER { … }` or `freewheel NAME from MEMBER to MEMBER { … }`
-    fn freewheel(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::freewheel>()?;
-        let name = parse_name(input)?;
-        let kind = if input.peek(kw::on) {
-            input.parse::<kw::on>()?;
-            ast::ShiftKind::Brake {
-                on: parse_name(input)?,
-            }
-        } else {
-            let (from, to) = parse_from_to(input)?;
-            ast::ShiftKind::Clutch { from, to }
-        };
-        let owner = format!("freewheel `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, FREEWHEEL_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            Some(ast::Freewheel {
-                docs,
-                name,
-                kind,
-                locks: f.name("locks"),
-                capacity: f.number("capacity")?,
-                drag: f.number("drag"),
-                stiffness: f.number("stiffness"),
-                damping: f.number("damping"),
-                span,
-            })
-        })();
-        self.freewheels.extend(built);
-        Ok(())
-    }
-
-    /// `torque_converter NAME from MEMBER to MEMBER { … }`
-    fn converter(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::torque_converter>()?;
-        let name = parse_name(input)?;
-        let (pump, turbine) = parse_from_to(input)?;
-        let owner = format!("torque converter `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, CONVERTER_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            Some(ast::Converter {
-                docs,
-                name,
-                pump,
-                turbine,
-                torque_factor: f.curve("torque_factor")?,
-                torque_ratio: f.curve("torque_ratio")?,
-                speed_band: f.number("speed_band"),
-                span,
-            })
-        })();
-        self.converters.extend(built);
-        Ok(())
-    }
-
-    /// `engine on MEMBER { torque }`
-    fn engine(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        let keyword: kw::engine = input.parse()?;
-        input.parse::<kw::on>()?;
-        let member = parse_name(input)?;
-        let (f, span) = self.body(input, ENGINE_KEYS, "the engine", keyword.span, start)?;
-        if let Some(torque) = f.curve("torque") {
-            self.engines.push(ast::Engine {
-                docs,
-                member,
-                torque,
-                span,
-            });
-        }
-        Ok(())
-    }
-
-    /// `load NAME on MEMBER { viscous }`
-    fn load(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::load>()?;
-        let name = parse_name(input)?;
-        input.parse::<kw::on>()?;
-        let member = parse_name(input)?;
-        let owner = format!("load `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, LOAD_KEYS, &owner, name.span(), start)?;
-        if let Some(viscous) = f.number("viscous") {
-            self.loads.push(ast::Load {
-                docs,
-                name,
-                member,
-                viscous,
-                span,
-            });
-        }
-        Ok(())
-    }
-
-    /// `shaft NAME from MEMBER to WHEEL { stiffness, damping, [ratio] }`
-    fn shaft(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::shaft>()?;
-        let name = parse_name(input)?;
-        let (from, to) = parse_from_to(input)?;
-        let owner = format!("shaft `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, SHAFT_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            Some(ast::Shaft {
-                docs,
-                name,
-                from,
-                to,
-                stiffness: f.number("stiffness")?,
-                damping: f.number("damping")?,
-                ratio: f.number("ratio"),
-                span,
-            })
-        })();
-        self.shafts.extend(built);
-        Ok(())
-    }
-
-    /// `wheel NAME { inertia, radius, rolling, tire: { b, c, d, e, v_min } }`
-    fn wheel(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::wheel>()?;
-        let name = parse_name(input)?;
-        let owner = format!("wheel `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, WHEEL_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            let t = f.table("tire")?;
-            let tire = ast::TireCurve {
-                b: t.number("b")?,
-                c: t.number("c")?,
-                d: t.number("d")?,
-                e: t.number("e")?,
-                v_min: t.number("v_min")?,
-            };
-            Some(ast::Wheel {
-                docs,
-                name,
-                inertia: f.number("inertia")?,
-                radius: f.number("radius")?,
-                rolling: f.number("rolling")?,
-                tire,
-                span,
-            })
-        })();
-        self.wheels.extend(built);
-        Ok(())
-    }
-
-    /// `vehicle NAME { mass, wheelbase, cg_to_front, cg_height, drag, front, rear }`
-    fn vehicle(&mut self, input: ParseStream, docs: Vec<String>, start: Span) -> syn::Result<()> {
-        input.parse::<kw::vehicle>()?;
-        let name = parse_name(input)?;
-        let owner = format!("vehicle `{}`", ast::ident_name(&name));
-        let (f, span) = self.body(input, VEHICLE_KEYS, &owner, name.span(), start)?;
-        let built = (|| {
-            Some(ast::Vehicle {
-                docs,
-                name,
-                mass: f.number("mass")?,
-                wheelbase: f.number("wheelbase")?,
-                cg_to_front: f.number("cg_to_front")?,
-                cg_height: f.number("cg_height")?,
-                drag: f.number("drag")?,
-                front: f.name("front")?,
-                rear: f.name("rear")?,
-                span,
-            })
-        })();
-        self.vehicles.extend(built);
-        Ok(())
-    }
-
     /// `gears { NAME: ELEMENT ELEMENT …, … }`
-    fn gears(&mut self, input: ParseStream) -> syn::Result<()> {
+    pub(crate) fn gears(&mut self, input: ParseStream) -> syn::Result<()> {
         let keyword: kw::gears = input.parse()?;
         let content;
         braced!(content in input);
@@ -945,7 +514,7 @@ impl ModelParser {
     /// well-formed values and the span of the whole declaration (from `start`
     /// to the closing brace). Errors are recorded, not returned, except when
     /// there is no brace group at all.
-    fn body(
+    pub(crate) fn body(
         &mut self,
         input: ParseStream,
         spec: &'static [Key],
@@ -960,7 +529,7 @@ impl ModelParser {
     }
 
     /// Parses `key: value, …` until `content` is exhausted.
-    fn fields(
+    pub(crate) fn fields(
         &mut self,
         content: ParseStream,
         spec: &'static [Key],
@@ -983,7 +552,7 @@ impl ModelParser {
         fields
     }
 
-    fn field(
+    pub(crate) fn field(
         &mut self,
         content: ParseStream,
         spec: &'static [Key],
@@ -1031,17 +600,17 @@ impl ModelParser {
         Ok(())
     }
 
-    fn value(
+    pub(crate) fn value(
         &mut self,
         content: ParseStream,
-        kind: Kind,
+        kind: ValueKind,
         key: &Ident,
         owner: &str,
     ) -> syn::Result<Value> {
         match kind {
-            Kind::Number => Ok(Value::Number(self.expr(content)?)),
-            Kind::Name => Ok(Value::Name(parse_name(content)?)),
-            Kind::Teeth => {
+            ValueKind::Number => Ok(Value::Number(self.expr(content)?)),
+            ValueKind::Name => Ok(Value::Name(parse_name(content)?)),
+            ValueKind::Teeth => {
                 let sun = self.unary(content)?;
                 if !content.peek(Token![/]) {
                     return Err(content.error(
@@ -1052,14 +621,14 @@ impl ModelParser {
                 let ring = self.unary(content)?;
                 Ok(Value::Teeth(sun, ring))
             }
-            Kind::Curve => {
+            ValueKind::Curve => {
                 let inner;
                 bracketed!(inner in content);
                 let points = self.curve_points(&inner);
                 skip_rest(&inner);
                 Ok(Value::Curve(points?))
             }
-            Kind::Table(spec) => {
+            ValueKind::Table(spec) => {
                 let inner;
                 braced!(inner in content);
                 let owner = format!("`{key}` of {owner}");
@@ -1069,7 +638,7 @@ impl ModelParser {
     }
 
     /// `x => y, …` inside a curve's brackets.
-    fn curve_points(&self, inner: ParseStream) -> syn::Result<Vec<(Number, Number)>> {
+    pub(crate) fn curve_points(&self, inner: ParseStream) -> syn::Result<Vec<(Number, Number)>> {
         let mut points = Vec::new();
         while !inner.is_empty() {
             let x = self.expr(inner)?;
@@ -1086,7 +655,7 @@ impl ModelParser {
     // -- constant expressions ------------------------------------------------
 
     /// `term (('+' | '-') term)*`
-    fn expr(&self, input: ParseStream) -> syn::Result<Number> {
+    pub(crate) fn expr(&self, input: ParseStream) -> syn::Result<Number> {
         let mut lhs = self.term(input)?;
         loop {
             let op = if input.peek(Token![+]) {
@@ -1104,7 +673,7 @@ impl ModelParser {
     }
 
     /// `unary (('*' | '/') unary)*`
-    fn term(&self, input: ParseStream) -> syn::Result<Number> {
+    pub(crate) fn term(&self, input: ParseStream) -> syn::Result<Number> {
         let mut lhs = self.unary(input)?;
         loop {
             let op = if input.peek(Token![*]) {
@@ -1122,7 +691,7 @@ impl ModelParser {
     }
 
     /// `'-' unary | primary`
-    fn unary(&self, input: ParseStream) -> syn::Result<Number> {
+    pub(crate) fn unary(&self, input: ParseStream) -> syn::Result<Number> {
         if input.peek(Token![-]) {
             let minus: Token![-] = input.parse()?;
             let n = self.unary(input)?;
@@ -1136,7 +705,7 @@ impl ModelParser {
     }
 
     /// A literal, a constant's name or a parenthesised expression.
-    fn primary(&self, input: ParseStream) -> syn::Result<Number> {
+    pub(crate) fn primary(&self, input: ParseStream) -> syn::Result<Number> {
         let (value, span) = if input.peek(syn::token::Paren) {
             let inner;
             let paren = parenthesized!(inner in input);
@@ -1182,7 +751,7 @@ impl ModelParser {
 // Small helpers
 
 /// A name: an identifier, with a hint when it is a Rust keyword.
-fn parse_name(input: ParseStream) -> syn::Result<Ident> {
+pub(crate) fn parse_name(input: ParseStream) -> syn::Result<Ident> {
     if input.peek(Ident) {
         return input.parse();
     }
@@ -1198,7 +767,7 @@ fn parse_name(input: ParseStream) -> syn::Result<Ident> {
 
 /// One row of a shift matrix: `NAME: ELEMENT ELEMENT …` and its comma.
 /// `from X to Y` (the ends of a clutch, freewheel, converter or shaft).
-fn parse_from_to(input: ParseStream) -> syn::Result<(Ident, Ident)> {
+pub(crate) fn parse_from_to(input: ParseStream) -> syn::Result<(Ident, Ident)> {
     input.parse::<kw::from>()?;
     let from = parse_name(input)?;
     input.parse::<kw::to>()?;
@@ -1234,14 +803,14 @@ fn parse_gear(content: ParseStream) -> syn::Result<ast::Gear> {
 }
 
 /// The error for a token that starts no known item.
-fn unknown_item(input: ParseStream) -> Error {
-    let expected = list(ITEM_KEYWORDS);
+pub(crate) fn unknown_item(input: ParseStream) -> Error {
+    let expected = list(&item_keywords());
     let fork = input.fork();
     match fork.parse::<TokenTree>() {
         Ok(TokenTree::Ident(ident)) => {
             let word = ident.to_string();
             let mut message = format!("unknown item `{word}` (expected {expected})");
-            if let Some(s) = crate::check::did_you_mean(&word, ITEM_KEYWORDS.iter().copied()) {
+            if let Some(s) = crate::check::did_you_mean(&word, item_keywords().into_iter()) {
                 message.push_str(&format!("; did you mean `{s}`?"));
             }
             Error::new(ident.span(), message)
@@ -1252,7 +821,7 @@ fn unknown_item(input: ParseStream) -> Error {
 }
 
 /// `a`, `b` or `c` style list of backticked names.
-fn list(names: &[&str]) -> String {
+pub(crate) fn list(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
     match quoted.split_last() {
         None => String::new(),
@@ -1261,7 +830,7 @@ fn list(names: &[&str]) -> String {
     }
 }
 
-fn no_suffix(suffix: &str, span: Span) -> syn::Result<()> {
+pub(crate) fn no_suffix(suffix: &str, span: Span) -> syn::Result<()> {
     if suffix.is_empty() {
         Ok(())
     } else {
@@ -1272,7 +841,7 @@ fn no_suffix(suffix: &str, span: Span) -> syn::Result<()> {
     }
 }
 
-fn finite(n: Number) -> syn::Result<Number> {
+pub(crate) fn finite(n: Number) -> syn::Result<Number> {
     if n.value.is_finite() {
         Ok(n)
     } else {
@@ -1281,7 +850,7 @@ fn finite(n: Number) -> syn::Result<Number> {
 }
 
 /// Folds one binary operation of a constant expression.
-fn fold(lhs: Number, op: char, rhs: Number) -> syn::Result<Number> {
+pub(crate) fn fold(lhs: Number, op: char, rhs: Number) -> syn::Result<Number> {
     let span = join(lhs.span, rhs.span);
     let value = match op {
         '+' => lhs.value + rhs.value,
@@ -1299,12 +868,12 @@ fn fold(lhs: Number, op: char, rhs: Number) -> syn::Result<Number> {
 
 /// The span from `a` to `b`, or `a` where spans cannot be joined (inside a
 /// proc macro on stable Rust).
-fn join(a: Span, b: Span) -> Span {
+pub(crate) fn join(a: Span, b: Span) -> Span {
     a.join(b).unwrap_or(a)
 }
 
 /// Skips tokens up to and including the next `,` (error recovery).
-fn skip_past_comma(input: ParseStream) {
+pub(crate) fn skip_past_comma(input: ParseStream) {
     while !input.is_empty() {
         if input.peek(Token![,]) {
             let _ = input.parse::<Token![,]>();
@@ -1316,7 +885,7 @@ fn skip_past_comma(input: ParseStream) {
 
 /// Consumes whatever is left of a delimited group, so that syn does not
 /// report it again as an "unexpected token" once the error is recorded.
-fn skip_rest(input: ParseStream) {
+pub(crate) fn skip_rest(input: ParseStream) {
     while !input.is_empty() {
         if input.parse::<TokenTree>().is_err() {
             return;

@@ -398,6 +398,28 @@ fn unused_member() {
     single_error(&src, "member `x` is not connected to any element", "x", 1);
 }
 
+#[test]
+fn members_connected_only_by_a_freewheel_or_a_converter_are_connected() {
+    // Before the kinds answered `connects` in one exhaustive match, the
+    // check listed gear sets, shift elements, engines, loads and shafts by
+    // hand and called these members unconnected.
+    let src = format!(
+        "{BASE}member x {{ inertia: 1 }}\nfreewheel F on x {{ capacity: 100 }}\n\
+         member p {{ inertia: 0.1 }}\nmember q {{ inertia: 0.1 }}\n\
+         torque_converter TC from p to q {{ torque_factor: [0 => 4e-3, 1 => 0], \
+         torque_ratio: [0 => 2, 1 => 1] }}\n"
+    );
+    let model = parse_str(&src).unwrap_or_else(|e| panic!("parse errors:\n{e}"));
+    // The floating converter pair may be reported for other reasons (a free
+    // degree of freedom in the gear); never as unconnected.
+    if let Err(e) = check(&model) {
+        let unconnected: Vec<_> = (e.errors.iter())
+            .filter(|d| d.message.contains("not connected"))
+            .collect();
+        assert!(unconnected.is_empty(), "{unconnected:?}");
+    }
+}
+
 // ---------------------------------------------------------------------------
 // Structure
 

@@ -11,8 +11,9 @@
 //! ω_in = 1, gives every member's speed.
 
 use super::linalg;
-use crate::ast::MemberRole;
 use crate::diagnostic::Diagnostic;
+pub use crate::elements::member::fixed_members;
+use crate::elements::{gear_set::gearset_row, member::fixed_row, shift::shift_row};
 use crate::topology::Topology;
 use nalgebra::{DMatrix, DVector};
 
@@ -36,36 +37,6 @@ pub struct GearKinematics {
     pub idle: Vec<usize>,
 }
 
-/// The rigid constraint row n of gear set `g` over all members (eq. (1) with
-/// Δω = 0).
-pub(crate) fn gearset_row(topo: &Topology, g: usize) -> Vec<f64> {
-    let mut row = vec![0.0; topo.members.len()];
-    if let Some(set) = topo.gearsets.get(g) {
-        for (&member, coefficient) in set.ports.iter().zip(set.discrepancy_coefficients()) {
-            if let Some(x) = row.get_mut(member) {
-                *x += coefficient;
-            }
-        }
-    }
-    row
-}
-
-/// The constraint row of an engaged shift element `s`: ω_from − ω_to = 0
-/// (ω_from = 0 for a brake). Its torque T enters the member balances as
-/// −T·row, i.e. +T on `to` and −T on `from` (as in the paper's system (2)).
-pub(crate) fn shift_row(topo: &Topology, s: usize) -> Vec<f64> {
-    let mut row = vec![0.0; topo.members.len()];
-    if let Some(element) = topo.shift_elements.get(s) {
-        if let Some(x) = element.from.and_then(|from| row.get_mut(from)) {
-            *x += 1.0;
-        }
-        if let Some(x) = row.get_mut(element.to) {
-            *x -= 1.0;
-        }
-    }
-    row
-}
-
 /// The engaged elements that exist, each once, in the order given.
 pub(crate) fn sanitize(topo: &Topology, engaged: &[usize]) -> Vec<usize> {
     let mut out = Vec::with_capacity(engaged.len());
@@ -75,24 +46,6 @@ pub(crate) fn sanitize(topo: &Topology, engaged: &[usize]) -> Vec<usize> {
         }
     }
     out
-}
-
-/// The members held to the housing (`fixed member`), in declaration order.
-pub fn fixed_members(topo: &Topology) -> Vec<usize> {
-    (0..topo.members.len())
-        .filter(|&m| topo.members[m].role == MemberRole::Fixed)
-        .collect()
-}
-
-/// The constraint row of fixed member `m`: −ω_m = 0, the row of a brake that
-/// is applied in every gear. Its multiplier in the statics is the torque the
-/// housing exerts on the member.
-pub(crate) fn fixed_row(topo: &Topology, m: usize) -> Vec<f64> {
-    let mut row = vec![0.0; topo.members.len()];
-    if let Some(x) = row.get_mut(m) {
-        *x = -1.0;
-    }
-    row
 }
 
 /// Constraint rows: every gear set, then the given shift elements, then every

@@ -1,0 +1,284 @@
+//! The element kinds: one module per kind, and this file, the one list of
+//! them.
+//!
+//! A kind's module owns its whole life through the pipeline: the resolved
+//! data it leaves in the [`crate::topology::Topology`], the keys and parser of
+//! its declaration, its checks and defaults, its equations (states,
+//! parameters, locals and the handles that find them again) and, where it
+//! constrains motion, its rigid rows. What the pipeline asks of every kind is
+//! asked here, through an exhaustive `match` on [`Kind`], so a kind added to
+//! the enum without an answer to one of those questions does not compile:
+//!
+//! | question | here | used by |
+//! |---|---|---|
+//! | which keywords declare it | [`Kind::keywords`], [`Kind::starts`] | the parser's dispatch and its "expected one of" list |
+//! | how its declaration parses | [`Kind::parse`] | [`crate::parse`] |
+//! | which members it connects | [`Kind::connects`] | the "not connected to any element" check |
+//! | when its equations are built | [`EQUATION_ORDER`], [`Kind::inputs`], [`Kind::equations`] | [`crate::equations::derive`] |
+//!
+//! The order of [`EQUATION_ORDER`] is the order of the states, inputs,
+//! parameters and locals of every generated model (members' speeds first, as
+//! in system (2)); changing it changes every snapshot.
+
+pub mod clutch;
+pub mod converter;
+pub mod engine;
+pub mod freewheel;
+pub mod friction;
+pub mod gear_set;
+pub mod load;
+pub mod member;
+pub mod shaft;
+pub mod shift;
+pub mod vehicle;
+pub mod wheel;
+
+use crate::ast;
+use crate::equations::Builder;
+use crate::parse::{ModelParser, kw};
+use crate::symbolic::Expr;
+use crate::topology::Topology;
+use proc_macro2::Span;
+use syn::Ident;
+use syn::parse::ParseStream;
+
+/// Every kind of item a model declares, besides its header, constants and
+/// shift matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kind {
+    /// `input`, `output`, `member`, `fixed member`.
+    Member,
+    /// `gearset`.
+    GearSet,
+    /// `friction` (a material; no ports).
+    Friction,
+    /// `clutch` and `brake`: the hydraulic shift elements.
+    Clutch,
+    /// `freewheel`.
+    Freewheel,
+    /// `torque_converter`.
+    Converter,
+    /// `engine`.
+    Engine,
+    /// `load`.
+    Load,
+    /// `shaft`.
+    Shaft,
+    /// `wheel`.
+    Wheel,
+    /// `vehicle`.
+    Vehicle,
+}
+
+/// The kinds in declaration-keyword order (the order of the parser's
+/// "expected one of" list).
+pub const ALL: [Kind; 11] = [
+    Kind::Member,
+    Kind::GearSet,
+    Kind::Friction,
+    Kind::Clutch,
+    Kind::Freewheel,
+    Kind::Converter,
+    Kind::Engine,
+    Kind::Load,
+    Kind::Shaft,
+    Kind::Wheel,
+    Kind::Vehicle,
+];
+
+/// The order the kinds' inputs and equations are built in: the members'
+/// speeds first (system (2)), the engine (whose throttle is input 0), the
+/// gear sets (eq. (1)), the shift elements (the clutches' pressure commands
+/// are the inputs after the throttle), the loads, then the load side —
+/// wheels before the shafts that drive them, the vehicle last because its
+/// load transfer sets the wheels' tire forces.
+pub const EQUATION_ORDER: [Kind; 11] = [
+    Kind::Member,
+    Kind::Engine,
+    Kind::GearSet,
+    Kind::Friction,
+    Kind::Clutch,
+    Kind::Freewheel,
+    Kind::Converter,
+    Kind::Load,
+    Kind::Wheel,
+    Kind::Shaft,
+    Kind::Vehicle,
+];
+
+/// What one kind's equations hand to a later kind's while the system is
+/// built (indices and expressions, never names).
+#[derive(Default)]
+pub(crate) struct Links {
+    /// Input index of the throttle, if there is an engine.
+    pub(crate) throttle: Option<usize>,
+    /// Input index of each clutch's or brake's pressure command.
+    pub(crate) pressures: Vec<usize>,
+    /// Each wheel's speed state (index and expression).
+    pub(crate) wheels: Vec<(usize, Expr)>,
+    /// Per wheel, the (final-drive ratio, shaft torque) pairs driving it.
+    pub(crate) wheel_drive: Vec<Vec<(Expr, Expr)>>,
+}
+
+impl Kind {
+    /// The keywords that begin a declaration of this kind (`fixed member`
+    /// is listed as `member`, the word that follows `fixed`).
+    pub fn keywords(self) -> &'static [&'static str] {
+        match self {
+            Kind::Member => &["input", "output", "member"],
+            Kind::GearSet => &["gearset"],
+            Kind::Friction => &["friction"],
+            Kind::Clutch => &["brake", "clutch"],
+            Kind::Freewheel => &["freewheel"],
+            Kind::Converter => &["torque_converter"],
+            Kind::Engine => &["engine"],
+            Kind::Load => &["load"],
+            Kind::Shaft => &["shaft"],
+            Kind::Wheel => &["wheel"],
+            Kind::Vehicle => &["vehicle"],
+        }
+    }
+
+    /// Whether the next tokens begin a declaration of this kind.
+    pub(crate) fn starts(self, input: ParseStream) -> bool {
+        match self {
+            Kind::Member => {
+                input.peek(kw::input)
+                    || input.peek(kw::output)
+                    || input.peek(kw::member)
+                    || (input.peek(kw::fixed) && input.peek2(kw::member))
+            }
+            Kind::GearSet => input.peek(kw::gearset),
+            Kind::Friction => input.peek(kw::friction),
+            Kind::Clutch => input.peek(kw::brake) || input.peek(kw::clutch),
+            Kind::Freewheel => input.peek(kw::freewheel),
+            Kind::Converter => input.peek(kw::torque_converter),
+            Kind::Engine => input.peek(kw::engine),
+            Kind::Load => input.peek(kw::load),
+            Kind::Shaft => input.peek(kw::shaft),
+            Kind::Wheel => input.peek(kw::wheel),
+            Kind::Vehicle => input.peek(kw::vehicle),
+        }
+    }
+
+    /// The kind whose declaration the next tokens begin, if any.
+    pub(crate) fn peek(input: ParseStream) -> Option<Kind> {
+        ALL.into_iter().find(|kind| kind.starts(input))
+    }
+
+    /// Parses one declaration of this kind into the parser's lists.
+    pub(crate) fn parse(
+        self,
+        p: &mut ModelParser,
+        input: ParseStream,
+        docs: Vec<String>,
+        start: Span,
+    ) -> syn::Result<()> {
+        match self {
+            Kind::Member => p.member(input, docs, start),
+            Kind::GearSet => p.gearset(input, docs, start),
+            Kind::Friction => p.friction(input, docs, start),
+            Kind::Clutch => p.shift_element(input, docs, start),
+            Kind::Freewheel => p.freewheel(input, docs, start),
+            Kind::Converter => p.converter(input, docs, start),
+            Kind::Engine => p.engine(input, docs, start),
+            Kind::Load => p.load(input, docs, start),
+            Kind::Shaft => p.shaft(input, docs, start),
+            Kind::Wheel => p.wheel(input, docs, start),
+            Kind::Vehicle => p.vehicle(input, docs, start),
+        }
+    }
+
+    /// The member names this kind's declarations connect to an element (a
+    /// member named by none of them is an error: a free degree of freedom
+    /// in every gear). A member's own keys (its bearing drag) connect
+    /// nothing; a shaft's and a vehicle's wheels are not members.
+    pub(crate) fn connects(self, model: &ast::Model) -> Vec<&Ident> {
+        fn ends(kind: &ast::ShiftKind) -> Vec<&Ident> {
+            match kind {
+                ast::ShiftKind::Clutch { from, to } => vec![from, to],
+                ast::ShiftKind::Brake { on } => vec![on],
+            }
+        }
+        match self {
+            Kind::Member | Kind::Friction | Kind::Wheel | Kind::Vehicle => Vec::new(),
+            Kind::GearSet => (model.gearsets.iter())
+                .flat_map(|g| [&g.sun, &g.carrier, &g.ring])
+                .collect(),
+            Kind::Clutch => (model.shift_elements.iter())
+                .flat_map(|s| ends(&s.kind))
+                .collect(),
+            Kind::Freewheel => (model.freewheels.iter())
+                .flat_map(|w| ends(&w.kind))
+                .collect(),
+            Kind::Converter => (model.converters.iter())
+                .flat_map(|c| [&c.pump, &c.turbine])
+                .collect(),
+            Kind::Engine => model.engines.iter().map(|e| &e.member).collect(),
+            Kind::Load => model.loads.iter().map(|l| &l.member).collect(),
+            Kind::Shaft => model.shafts.iter().map(|s| &s.from).collect(),
+        }
+    }
+
+    /// Declares this kind's inputs (called for every kind, in
+    /// [`EQUATION_ORDER`], before any equation is built).
+    pub(crate) fn inputs(self, b: &mut Builder, topo: &Topology, links: &mut Links) {
+        match self {
+            Kind::Engine => links.throttle = engine::throttle(b, topo),
+            Kind::Clutch => links.pressures = clutch::pressure_commands(b, topo),
+            Kind::Member
+            | Kind::GearSet
+            | Kind::Friction
+            | Kind::Freewheel
+            | Kind::Converter
+            | Kind::Load
+            | Kind::Shaft
+            | Kind::Wheel
+            | Kind::Vehicle => {}
+        }
+    }
+
+    /// Builds this kind's states, parameters, locals and torque terms
+    /// (called for every kind, in [`EQUATION_ORDER`]).
+    pub(crate) fn equations(self, b: &mut Builder, topo: &Topology, links: &mut Links) {
+        match self {
+            Kind::Member => member::equations(b, topo),
+            Kind::Engine => engine::equations(b, topo, links.throttle),
+            Kind::GearSet => gear_set::equations(b, topo),
+            // A material: its curve and σ0 enter the clutches' equations.
+            Kind::Friction => {}
+            Kind::Clutch => clutch::equations(b, topo, &links.pressures),
+            Kind::Freewheel => freewheel::equations(b, topo),
+            Kind::Converter => converter::equations(b, topo),
+            Kind::Load => {
+                load::equations(b, topo);
+                // Bearing drag is a viscous load the member owns; it is
+                // built with the loads and shares their audit channel.
+                member::bearings(b, topo);
+            }
+            Kind::Wheel => links.wheels = wheel::speeds(b, topo),
+            Kind::Shaft => links.wheel_drive = shaft::equations(b, topo, &links.wheels),
+            Kind::Vehicle => vehicle::equations(b, topo, &links.wheels, &links.wheel_drive),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_is_listed_once_and_built_once() {
+        for order in [ALL, EQUATION_ORDER] {
+            let mut sorted: Vec<String> = order.iter().map(|k| format!("{k:?}")).collect();
+            sorted.sort();
+            sorted.dedup();
+            assert_eq!(sorted.len(), ALL.len(), "{order:?}");
+        }
+        // Every kind answers the questions the pipeline asks (the matches
+        // are exhaustive; this checks the answers are not empty).
+        for kind in ALL {
+            assert!(!kind.keywords().is_empty(), "{kind:?}");
+        }
+    }
+}
