@@ -810,7 +810,7 @@ pub(crate) fn unknown_item(input: ParseStream) -> Error {
         Ok(TokenTree::Ident(ident)) => {
             let word = ident.to_string();
             let mut message = format!("unknown item `{word}` (expected {expected})");
-            if let Some(s) = crate::check::did_you_mean(&word, item_keywords().into_iter()) {
+            if let Some(s) = crate::check::did_you_mean(&word, item_keywords()) {
                 message.push_str(&format!("; did you mean `{s}`?"));
             }
             Error::new(ident.span(), message)
