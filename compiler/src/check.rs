@@ -31,7 +31,7 @@ use crate::diagnostic::{Diagnostic, Diagnostics};
 pub use crate::elements::clutch::{DEFAULT_MAX_PRESSURE, DEFAULT_VALVE_LAG};
 pub use crate::elements::gear_set::DEFAULT_GEARSET_STIFFNESS;
 pub use crate::elements::shaft::DEFAULT_SHAFT_RATIO;
-use crate::topology::{Edge, GearData, GearSetData, LoadData, Node, ShiftData, Topology};
+use crate::topology::{GearData, GearSetData, LoadData, ShiftData, Topology};
 use petgraph::graph::UnGraph;
 use proc_macro2::Span;
 use std::collections::{HashMap, HashSet};
@@ -366,25 +366,7 @@ impl<'a> Checker<'a> {
             .collect();
         let input = input.unwrap_or(members.len());
 
-        let mut graph = UnGraph::new_undirected();
-        let housing = graph.add_node(Node::Housing);
-        let member_nodes: Vec<_> = (0..members.len())
-            .map(|i| graph.add_node(Node::Member(i)))
-            .collect();
-        for (g, set) in gearsets.iter().enumerate() {
-            let node = graph.add_node(Node::GearSet(g));
-            for (port, &member) in set.ports.iter().enumerate() {
-                graph.add_edge(node, member_nodes[member], Edge::Port(port));
-            }
-        }
-        for (s, shift) in shift_elements.iter().enumerate() {
-            let node = graph.add_node(Node::Shift(s));
-            let from = shift.from.map_or(housing, |m| member_nodes[m]);
-            graph.add_edge(node, from, Edge::From);
-            graph.add_edge(node, member_nodes[shift.to], Edge::To);
-        }
-
-        Some(Topology {
+        let mut topology = Topology {
             name: ident_name(&m.name),
             docs: m.docs.clone(),
             members,
@@ -399,9 +381,11 @@ impl<'a> Checker<'a> {
             wheels,
             vehicle,
             gears,
-            graph,
-            member_nodes,
-        })
+            graph: UnGraph::new_undirected(),
+            member_nodes: Vec::new(),
+        };
+        topology.connect();
+        Some(topology)
     }
 
     /// The model's name must give a Rust identifier for the generated model

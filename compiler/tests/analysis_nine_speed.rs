@@ -8,8 +8,8 @@ use orrery_compiler::analysis::{
 };
 use orrery_compiler::ast::{GearSetKind, MemberRole};
 use orrery_compiler::topology::{
-    Actuation, Edge, EngineData, FrictionData, GearData, GearSetData, Hydraulic, MemberData, Node,
-    ShaftData, ShiftData, Topology, VehicleData, WheelData,
+    Actuation, EngineData, FrictionData, GearData, GearSetData, Hydraulic, MemberData, ShaftData,
+    ShiftData, Topology, VehicleData, WheelData,
 };
 use petgraph::graph::UnGraph;
 use proc_macro2::Span;
@@ -188,25 +188,7 @@ mod nine_speed {
             })
             .collect();
 
-        let mut graph = UnGraph::new_undirected();
-        let housing = graph.add_node(Node::Housing);
-        let member_nodes: Vec<_> = (0..members.len())
-            .map(|m| graph.add_node(Node::Member(m)))
-            .collect();
-        for (g, set) in gearsets.iter().enumerate() {
-            let node = graph.add_node(Node::GearSet(g));
-            for (p, &m) in set.ports.iter().enumerate() {
-                graph.add_edge(node, member_nodes[m], Edge::Port(p));
-            }
-        }
-        for (s, el) in shift_elements.iter().enumerate() {
-            let node = graph.add_node(Node::Shift(s));
-            let from = el.from.map_or(housing, |m| member_nodes[m]);
-            graph.add_edge(node, from, Edge::From);
-            graph.add_edge(node, member_nodes[el.to], Edge::To);
-        }
-
-        Topology {
+        let mut topology = Topology {
             name: "NineSpeed".to_string(),
             docs: Vec::new(),
             input: member("in"),
@@ -230,9 +212,11 @@ mod nine_speed {
                 rear: 1,
             }),
             gears,
-            graph,
-            member_nodes,
-        }
+            graph: UnGraph::new_undirected(),
+            member_nodes: Vec::new(),
+        };
+        topology.connect();
+        topology
     }
 
     /// The topology with the shift matrix of docs/reference/nine-speed.md.

@@ -10,8 +10,9 @@ use orrery_compiler::ast::MemberRole;
 use orrery_compiler::check::{
     DEFAULT_GEARSET_STIFFNESS, DEFAULT_MAX_PRESSURE, DEFAULT_SHAFT_RATIO, DEFAULT_VALVE_LAG, check,
 };
+use orrery_compiler::elements::Kind;
 use orrery_compiler::parse::parse_str;
-use orrery_compiler::topology::{Edge, Node, Topology};
+use orrery_compiler::topology::{Element, Node, Port, Topology};
 
 fn resolve(src: &str) -> Topology {
     let model = parse_str(src).unwrap_or_else(|e| panic!("parse errors:\n{e}"));
@@ -200,55 +201,44 @@ fn nine_speed_resolves() {
 fn nine_speed_graph() {
     let t = resolve(NINE_SPEED);
     let g = &t.graph;
-    assert_eq!(g.node_count(), 1 + 8 + 4 + 6);
-    assert_eq!(g.edge_count(), 4 * 3 + 6 * 2);
+    // Counted from models/nine_speed.gear by hand: the housing, 8 members
+    // and 2 wheels; 4 gear sets, 6 clutches and brakes, the engine, 2
+    // shafts and the vehicle.
+    assert_eq!(g.node_count(), 1 + 8 + 2 + (4 + 6 + 1 + 2 + 1));
+    // 3 ports per gear set, 2 per shift element, the engine's drive and
+    // mounts, each shaft's two ends, the vehicle's two wheels.
+    assert_eq!(g.edge_count(), 4 * 3 + 6 * 2 + 2 + 2 * 2 + 2);
     for (i, &node) in t.member_nodes.iter().enumerate() {
         assert_eq!(g[node], Node::Member(i));
     }
-    // EG3's ports, by edge label.
-    let eg3 = g
-        .node_indices()
-        .find(|&n| g[n] == Node::GearSet(2))
-        .expect("EG3 node");
-    let mut ports: Vec<(Edge, Node)> = g
-        .edges(eg3)
-        .map(|e| {
-            let other = if e.source() == eg3 {
-                e.target()
-            } else {
-                e.source()
-            };
-            (*e.weight(), g[other])
-        })
-        .collect();
-    ports.sort_by_key(|(e, _)| format!("{e:?}"));
+    let element = |kind, index| Element { kind, index };
     let id = |name: &str| t.member(name).expect("member");
-    assert_eq!(
-        ports,
-        [
-            (Edge::Port(0), Node::Member(id("c1a3"))),
-            (Edge::Port(1), Node::Member(id("b3c4"))),
-            (Edge::Port(2), Node::Member(id("c3b4"))),
-        ]
-    );
+    // EG3's ports, by edge label.
+    let eg3 = element(Kind::GearSet, 2);
+    assert_eq!(t.element_name(eg3), "EG3");
+    let far = |e: Element, port| t.port(e, port).map(|(_, n)| g[n]);
+    for (port, member) in [
+        (Port::Sun, "c1a3"),
+        (Port::Carrier, "b3c4"),
+        (Port::Ring, "c3b4"),
+    ] {
+        assert_eq!(far(eg3, port), Some(Node::Member(id(member))), "{port:?}");
+    }
+    assert_eq!(g.edges(t.element_node(eg3).expect("EG3 node")).count(), 3);
     // FC1 is a brake: its `from` side is the housing.
-    let fc1 = g
-        .node_indices()
-        .find(|&n| g[n] == Node::Shift(0))
-        .expect("FC1");
-    let housing_edge = g
-        .edges(fc1)
-        .find(|e| *e.weight() == Edge::From)
-        .expect("from edge");
-    let other = if housing_edge.source() == fc1 {
-        housing_edge.target()
-    } else {
-        housing_edge.source()
-    };
-    assert_eq!(g[other], Node::Housing);
+    let fc1 = t.shift_element_ref(0).expect("FC1");
+    assert_eq!((fc1.kind, t.element_name(fc1)), (Kind::Clutch, "FC1"));
+    assert_eq!(far(fc1, Port::From), Some(Node::Housing));
+    // The engine drives the input; the shafts end on wheels.
+    let engine = element(Kind::Engine, 0);
+    assert_eq!(far(engine, Port::Drive), Some(Node::Member(t.input)));
+    let shaft = element(Kind::Shaft, 0);
+    assert!(matches!(far(shaft, Port::To), Some(Node::Wheel(_))));
+    // Every member is a node some element touches.
+    for &node in &t.member_nodes {
+        assert!(g.neighbors(node).next().is_some(), "{}", t.node_name(node));
+    }
 }
-
-use petgraph::visit::EdgeRef;
 
 #[test]
 fn nine_speed_gears_have_one_dof_and_the_table_ratios() {

@@ -8,16 +8,15 @@ use super::plan::{GearTable, RPM};
 use super::results::Results;
 use super::run::{SimError, model_topology, simulate};
 use super::scenario::{Initial, Scenario, Solver};
-use orrery_compiler::analysis::powerflow::{ENGINE, LOAD};
+use orrery_compiler::analysis::powerflow::PortId;
 use orrery_compiler::analysis::{PortPower, PowerFlow, power_flow};
-use orrery_compiler::topology::Topology;
+use orrery_compiler::elements::Kind;
+use orrery_compiler::topology::{Element, Port, Topology};
 use orrery_runtime::Model;
 use std::collections::BTreeMap;
 
-const PORTS: [&str; 3] = ["sun", "carrier", "ring"];
-
 /// Power of every port at sample k (positive = from the member into the
-/// element), with the engine and load ports closing the input and output
+/// element), with the source and sink ports closing the input and output
 /// member balances, and fractions of the power entering the gearbox.
 /// `None` if the results have no layout for `topo` (no member speeds or a
 /// different number of gear sets or shift elements).
@@ -33,62 +32,72 @@ pub fn port_powers_at(topo: &Topology, results: &Results, k: usize) -> Option<Ve
     let value = |c: usize| results.data.get(c).and_then(|col| col.get(k)).copied();
     let speed = |m: usize| value(layout.member_speeds[m].1);
     let mut ports = Vec::new();
-    for (set, cols) in topo.gearsets.iter().zip(&layout.gear_sets) {
-        for ((port, &member), &column) in PORTS.iter().zip(&set.ports).zip(&cols.torques) {
-            let torque = value(column)?;
-            ports.push((set.name.clone(), *port, member, -torque * speed(member)?));
+    for (g, (set, cols)) in topo.gearsets.iter().zip(&layout.gear_sets).enumerate() {
+        let element = Element {
+            kind: Kind::GearSet,
+            index: g,
+        };
+        for ((port, &member), &column) in Port::GEAR_SET
+            .into_iter()
+            .zip(&set.ports)
+            .zip(&cols.torques)
+        {
+            let power = -value(column)? * speed(member)?;
+            ports.push(PortPower::at(topo, element, port, power)?);
         }
     }
     // Clutches and brakes, then freewheels (the topology's order); a
     // freewheel's torque column is in its locking frame.
     let torques = (layout.elements.iter().map(|c| (c.torque, 1.0)))
         .chain(layout.freewheels.iter().map(|f| (f.torque, f.lock)));
-    for (se, (column, sign)) in topo.shift_elements.iter().zip(torques) {
+    for (i, (se, (column, sign))) in topo.shift_elements.iter().zip(torques).enumerate() {
+        let element = topo.shift_element_ref(i)?;
         let torque = sign * value(column)?;
         if let Some(from) = se.from {
-            ports.push((se.name.clone(), "from", from, torque * speed(from)?));
+            ports.push(PortPower::at(
+                topo,
+                element,
+                Port::From,
+                torque * speed(from)?,
+            )?);
         }
-        ports.push((se.name.clone(), "to", se.to, -torque * speed(se.to)?));
+        let to = -torque * speed(se.to)?;
+        ports.push(PortPower::at(topo, element, Port::To, to)?);
     }
     // A converter: the pump absorbs T_pump, the turbine delivers T_turbine
     // (the stator's reaction goes to the housing, which does no work).
-    let converters = topo
-        .shift_elements
-        .iter()
-        .filter(|se| se.converter().is_some());
-    for (se, c) in converters.zip(&layout.converters) {
-        let pump = se.from?;
-        ports.push((
-            se.name.clone(),
-            "pump",
-            pump,
-            value(c.pump_torque)? * speed(pump)?,
-        ));
+    let converters =
+        (topo.shift_elements.iter().enumerate()).filter(|(_, se)| se.converter().is_some());
+    for ((i, se), c) in converters.zip(&layout.converters) {
+        let element = topo.shift_element_ref(i)?;
+        let pump = value(c.pump_torque)? * speed(se.from?)?;
+        ports.push(PortPower::at(topo, element, Port::Pump, pump)?);
         let turbine = -value(c.turbine_torque)? * speed(se.to)?;
-        ports.push((se.name.clone(), "turbine", se.to, turbine));
+        ports.push(PortPower::at(topo, element, Port::Turbine, turbine)?);
     }
-    let net = |m: usize| -> f64 { ports.iter().filter(|p| p.2 == m).map(|p| p.3).sum() };
+    let net = |m: usize| -> f64 {
+        ports
+            .iter()
+            .filter(|p| p.member == m)
+            .map(|p| p.power)
+            .sum()
+    };
     let input_power = net(topo.input);
     let out = *topo.outputs.first()?;
     let load_power = -net(out);
-    ports.insert(0, (ENGINE.to_string(), ENGINE, topo.input, -input_power));
-    ports.push((LOAD.to_string(), LOAD, out, load_power));
-    Some(
-        ports
-            .into_iter()
-            .map(|(element, port, member, power)| PortPower {
-                element,
-                port: port.to_string(),
-                member,
-                power,
-                fraction: if input_power != 0.0 {
-                    power / input_power
-                } else {
-                    0.0
-                },
-            })
-            .collect(),
-    )
+    ports.insert(
+        0,
+        PortPower::boundary(PortId::Source, topo.input, -input_power),
+    );
+    ports.push(PortPower::boundary(PortId::Sink, out, load_power));
+    for p in &mut ports {
+        p.fraction = if input_power != 0.0 {
+            p.power / input_power
+        } else {
+            0.0
+        };
+    }
+    Some(ports)
 }
 
 /// The scenario that holds gear `gear` at full throttle for a second from

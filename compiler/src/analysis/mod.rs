@@ -56,6 +56,12 @@ mod tests {
     /// Members sun (input), carrier (output), ring; one brake on the ring.
     fn single_set(kind: GearSetKind) -> Topology {
         let span = Span::call_site();
+        let mut topo = single_set_unconnected(kind, span);
+        topo.connect();
+        topo
+    }
+
+    fn single_set_unconnected(kind: GearSetKind, span: Span) -> Topology {
         let member = |name: &str, role| MemberData {
             name: name.to_string(),
             role,

@@ -1,42 +1,58 @@
 //! Power flows: which way power goes through every port, where it splits and
 //! merges, and the loops it circulates in (the paper's Fig. 4).
 //!
-//! The flow graph has a node per member, gear set and shift element, plus the
-//! engine (source) and the load (sink). Each port whose power exceeds a
+//! The flow graph is the topology graph ([`Topology::graph`]) oriented by
+//! power: its nodes are the topology graph's (housing, members, wheels,
+//! elements, same indices) plus the two ends of the gearbox — the source
+//! driving the input member (the engine's node when the model has one) and
+//! the sink the first output drives. Each port whose power exceeds a
 //! threshold (as a fraction of the input power) becomes a directed edge in
 //! the direction the power flows: member → element when it flows from the
 //! member into the element, element → member otherwise. Circulation loops are
 //! the elementary directed cycles of this graph.
 //!
-//! [`power_flow`] takes any set of port powers — from [`static_port_powers`]
-//! now, from a simulated steady state later.
+//! [`power_flow`] takes any set of port powers — from [`static_port_powers`],
+//! or from a simulated state (`orrery::sim::powerflow`). A port is found by
+//! its edge ([`PortId`]), never by its name; the names in [`PortPower`] are
+//! for reports.
 
 use super::statics::Statics;
-use crate::topology::Topology;
+use crate::elements::Kind;
+use crate::topology::{Element, Node, Port, Topology};
 use petgraph::Direction;
-use petgraph::graph::{DiGraph, NodeIndex};
-use std::collections::HashMap;
+use petgraph::graph::{DiGraph, EdgeIndex, NodeIndex};
 
-/// Port names of a gear set, by port index.
-const GEARSET_PORTS: [&str; 3] = ["sun", "carrier", "ring"];
-
-/// Element and port name of the engine's port.
+/// Element and port name of the source's port (the power entering at the
+/// input member).
 pub const ENGINE: &str = "engine";
 
-/// Element and port name of the static load's port.
+/// Element and port name of the sink's port (the power leaving at the first
+/// output member).
 pub const LOAD: &str = "load";
 
 /// Largest number of loops [`power_flow`] enumerates.
 pub const MAX_LOOPS: usize = 10_000;
 
+/// Which port a power goes through.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PortId {
+    /// An edge of [`Topology::graph`]: one port of one element.
+    Edge(EdgeIndex),
+    /// The source: the power entering at the input member.
+    Source,
+    /// The sink: the power leaving at the first output member.
+    Sink,
+}
+
 /// The power through one port of one element.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PortPower {
-    /// The element: a gear set (`EG2`), a shift element (`FC3`), `engine`, or
-    /// the load (`load`, or a shaft's name).
+    /// The port.
+    pub id: PortId,
+    /// The element's name, for reports: a gear set (`EG2`), a shift element
+    /// (`FC3`), [`ENGINE`] or [`LOAD`].
     pub element: String,
-    /// The port: `sun`, `carrier`, `ring` for a gear set, `from`, `to` for a
-    /// shift element, `engine`, `load`.
+    /// The port's name, for reports ([`Port::name`], [`ENGINE`], [`LOAD`]).
     pub port: String,
     /// The member the port sits on.
     pub member: usize,
@@ -47,7 +63,40 @@ pub struct PortPower {
     pub fraction: f64,
 }
 
-/// A power-flow analysis.
+impl PortPower {
+    /// The power `power` through `element`'s `port`; `None` if the element
+    /// has no such port on a member.
+    pub fn at(topo: &Topology, element: Element, port: Port, power: f64) -> Option<PortPower> {
+        let (edge, far) = topo.port(element, port)?;
+        let Node::Member(member) = topo.graph[far] else {
+            return None;
+        };
+        Some(PortPower {
+            id: PortId::Edge(edge),
+            element: topo.element_name(element).to_string(),
+            port: port.name().to_string(),
+            member,
+            power,
+            fraction: 0.0,
+        })
+    }
+
+    /// The power through the source (`id` = [`PortId::Source`], on the input
+    /// member) or the sink ([`PortId::Sink`], on `member`).
+    pub fn boundary(id: PortId, member: usize, power: f64) -> PortPower {
+        let name = if id == PortId::Source { ENGINE } else { LOAD };
+        PortPower {
+            id,
+            element: name.to_string(),
+            port: name.to_string(),
+            member,
+            power,
+            fraction: 0.0,
+        }
+    }
+}
+
+/// A power flow.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PowerFlow {
     /// Power the engine delivers (minus the sum of its port powers).
@@ -66,116 +115,112 @@ pub struct PowerFlow {
 }
 
 /// Port powers of a static equilibrium: P = −T_port·ω_member for every gear-set
-/// port and engaged shift-element port (brakes have no port on the housing),
-/// the engine driving the input (P = −T_in·ω_in = −1) and the output driving
-/// the load (P = T_load·ω_out). With unit input torque and speed the input
-/// power is 1, so `fraction` = `power`.
+/// port and engaged shift-element port (a brake's port on the housing does no
+/// work), the source driving the input (P = −T_in·ω_in = −1) and the output
+/// driving the sink (P = T_load·ω_out). With unit input torque and speed the
+/// input power is 1, so `fraction` = `power`.
 pub fn static_port_powers(topo: &Topology, st: &Statics) -> Vec<PortPower> {
     let speed = |m: usize| st.speeds.get(m).copied().unwrap_or(0.0);
     let input_power = speed(topo.input);
-    let port = |element: &str, port: &str, member: usize, power: f64| PortPower {
-        element: element.to_string(),
-        port: port.to_string(),
-        member,
-        power,
-        fraction: if input_power.abs() > 0.0 {
-            power / input_power
-        } else {
-            0.0
-        },
-    };
-    let mut out = vec![port(ENGINE, ENGINE, topo.input, -speed(topo.input))];
-    for (set, torques) in topo.gearsets.iter().zip(&st.gearset_torques) {
-        for p in 0..3 {
-            let member = set.ports[p];
-            out.push(port(
-                &set.name,
-                GEARSET_PORTS[p],
-                member,
-                -torques[p] * speed(member),
-            ));
+    let mut out = vec![PortPower::boundary(
+        PortId::Source,
+        topo.input,
+        -speed(topo.input),
+    )];
+    for (g, (set, torques)) in topo.gearsets.iter().zip(&st.gearset_torques).enumerate() {
+        let element = Element {
+            kind: Kind::GearSet,
+            index: g,
+        };
+        for (p, port) in Port::GEAR_SET.into_iter().enumerate() {
+            let power = -torques[p] * speed(set.ports[p]);
+            out.extend(PortPower::at(topo, element, port, power));
         }
     }
     for &(e, t) in &st.shift_torques {
-        let Some(element) = topo.shift_elements.get(e) else {
+        let (Some(element), Some(shift)) = (topo.shift_element_ref(e), topo.shift_elements.get(e))
+        else {
             continue;
         };
-        if let Some(from) = element.from {
-            out.push(port(&element.name, "from", from, t * speed(from)));
+        let (from, to) = match element.kind {
+            Kind::Converter => (Port::Pump, Port::Turbine),
+            _ => (Port::From, Port::To),
+        };
+        if let Some(m) = shift.from {
+            out.extend(PortPower::at(topo, element, from, t * speed(m)));
         }
-        out.push(port(
-            &element.name,
-            "to",
-            element.to,
-            -t * speed(element.to),
-        ));
+        out.extend(PortPower::at(topo, element, to, -t * speed(shift.to)));
     }
     if let Some(&output) = topo.outputs.first() {
-        out.push(port(LOAD, LOAD, output, st.output_torque * speed(output)));
+        out.push(PortPower::boundary(
+            PortId::Sink,
+            output,
+            st.output_torque * speed(output),
+        ));
+    }
+    for p in &mut out {
+        p.fraction = if input_power.abs() > 0.0 {
+            p.power / input_power
+        } else {
+            0.0
+        };
     }
     out
 }
 
-/// What a flow-graph node stands for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum NodeKind {
-    Member,
-    GearSet,
-    Other,
-}
-
-/// A flow-graph node.
+/// A flow-graph node: the topology graph's node, or an end of the gearbox.
 #[derive(Clone, Debug)]
 struct FlowNode {
     name: String,
-    kind: NodeKind,
+    /// A gear set: its junctions are qualified by a port.
+    gear_set: bool,
 }
 
-/// The flow graph: nodes for every member, gear set and shift element (in
-/// that order), then the other elements named by the ports; edges carry the
-/// port name.
+/// The flow graph: the topology graph's nodes (same indices), then the
+/// source (unless the engine's node stands for it) and the sink; one edge
+/// per port above the threshold, carrying the port's name.
 fn flow_graph(topo: &Topology, ports: &[PortPower], threshold: f64) -> DiGraph<FlowNode, String> {
     let mut graph = DiGraph::new();
-    let mut by_name: HashMap<String, NodeIndex> = HashMap::new();
-    let members: Vec<NodeIndex> = topo
-        .members
-        .iter()
-        .map(|m| {
-            graph.add_node(FlowNode {
-                name: m.name.clone(),
-                kind: NodeKind::Member,
-            })
-        })
-        .collect();
-    let elements = topo
-        .gearsets
-        .iter()
-        .map(|g| (g.name.clone(), NodeKind::GearSet))
-        .chain(
-            topo.shift_elements
-                .iter()
-                .map(|s| (s.name.clone(), NodeKind::Other)),
-        );
-    for (name, kind) in elements {
-        let node = graph.add_node(FlowNode {
-            name: name.clone(),
-            kind,
+    for n in topo.graph.node_indices() {
+        graph.add_node(FlowNode {
+            name: topo.node_name(n).to_string(),
+            gear_set: matches!(
+                topo.graph[n],
+                Node::Element(Element {
+                    kind: Kind::GearSet,
+                    ..
+                })
+            ),
         });
-        by_name.entry(name).or_insert(node);
     }
+    let mut end = |name: &str| {
+        graph.add_node(FlowNode {
+            name: name.to_string(),
+            gear_set: false,
+        })
+    };
+    let engine = topo.element_node(Element {
+        kind: Kind::Engine,
+        index: 0,
+    });
+    let source = engine.unwrap_or_else(|| end(ENGINE));
+    let sink = end(LOAD);
     for p in ports {
-        let Some(&member) = members.get(p.member) else {
+        let Some(&member) = topo.member_nodes.get(p.member) else {
             continue;
         };
         if p.fraction.abs() <= threshold || !p.fraction.is_finite() {
             continue;
         }
-        let element = *by_name.entry(p.element.clone()).or_insert_with(|| {
-            graph.add_node(FlowNode {
-                name: p.element.clone(),
-                kind: NodeKind::Other,
-            })
-        });
+        let element = match p.id {
+            PortId::Edge(e) => match topo.graph.edge_endpoints(e) {
+                Some((a, b)) if a == member => b,
+                Some((a, _)) => a,
+                None => continue,
+            },
+            PortId::Source => source,
+            PortId::Sink => sink,
+        };
         if p.power > 0.0 {
             graph.add_edge(member, element, p.port.clone());
         } else {
@@ -195,8 +240,8 @@ fn junctions(graph: &DiGraph<FlowNode, String>, many: Direction) -> Vec<String> 
         .map(|v| {
             let node = &graph[v];
             let mut other = graph.edges_directed(v, one);
-            match (node.kind, other.next(), other.next()) {
-                (NodeKind::GearSet, Some(edge), None) => {
+            match (node.gear_set, other.next(), other.next()) {
+                (true, Some(edge), None) => {
                     format!("{} {}", node.name, edge.weight())
                 }
                 _ => node.name.clone(),
@@ -283,14 +328,15 @@ fn canonical(names: Vec<String>) -> Vec<String> {
 /// the flow graph (ports with |fraction| > `threshold`), its splits, merges
 /// and circulation loops (deduplicated, sorted).
 ///
-/// The input power is minus the sum of the powers of the ports named
-/// [`ENGINE`]; without one, every fraction is 0 and the graph has no edges.
+/// The input power is minus the sum of the powers through the source
+/// ([`PortId::Source`]); without one, every fraction is 0 and the graph has
+/// no edges.
 /// Ports on unknown members are listed in `branches` but left out of the
 /// graph.
 pub fn power_flow(topo: &Topology, ports: &[PortPower], threshold: f64) -> PowerFlow {
     let input_power: f64 = -ports
         .iter()
-        .filter(|p| p.port == ENGINE)
+        .filter(|p| p.id == PortId::Source)
         .map(|p| p.power)
         .sum::<f64>();
     let branches: Vec<PortPower> = ports

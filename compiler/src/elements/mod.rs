@@ -14,6 +14,7 @@
 //! | which keywords declare it | [`Kind::keywords`], [`Kind::starts`] | the parser's dispatch and its "expected one of" list |
 //! | how its declaration parses | [`Kind::parse`] | [`crate::parse`] |
 //! | which members it connects | [`Kind::connects`] | the "not connected to any element" check |
+//! | what each element touches, port by port | [`Kind::ports`] | the topology graph ([`Topology::connect`]) and the power flow walking it |
 //! | when its equations are built | [`EQUATION_ORDER`], [`Kind::inputs`], [`Kind::equations`] | [`crate::equations::derive`] |
 //!
 //! The order of [`EQUATION_ORDER`] is the order of the states, inputs,
@@ -37,14 +38,14 @@ use crate::ast;
 use crate::equations::Builder;
 use crate::parse::{ModelParser, kw};
 use crate::symbolic::Expr;
-use crate::topology::Topology;
+use crate::topology::{Actuation, End, Port, Topology};
 use proc_macro2::Span;
 use syn::Ident;
 use syn::parse::ParseStream;
 
 /// Every kind of item a model declares, besides its header, constants and
 /// shift matrix.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Kind {
     /// `input`, `output`, `member`, `fixed member`.
     Member,
@@ -217,6 +218,99 @@ impl Kind {
             Kind::Engine => model.engines.iter().map(|e| &e.member).collect(),
             Kind::Load => model.loads.iter().map(|l| &l.member).collect(),
             Kind::Shaft => model.shafts.iter().map(|s| &s.from).collect(),
+        }
+    }
+
+    /// This kind's elements in `topo` and, per element, its ports and what
+    /// each touches: the edges of [`Topology::graph`] ([`Topology::connect`]).
+    /// Members and wheels are bodies, the graph's other nodes; a member
+    /// element is a fixed member's hold or a bearing's drag, both between
+    /// the member and the housing.
+    pub(crate) fn ports(self, topo: &Topology) -> Vec<(usize, Vec<(Port, End)>)> {
+        let shifts = |of: fn(&Actuation) -> bool| {
+            (topo.shift_elements.iter().enumerate())
+                .filter(|(_, s)| of(&s.actuation))
+                .map(|(i, s)| {
+                    let from = s.from.map_or(End::Housing, End::Member);
+                    let ends = match s.actuation {
+                        Actuation::Converter(_) => vec![
+                            (Port::Pump, from),
+                            (Port::Turbine, End::Member(s.to)),
+                            (Port::Stator, End::Housing),
+                        ],
+                        Actuation::Hydraulic(_) | Actuation::Freewheel(_) => {
+                            vec![(Port::From, from), (Port::To, End::Member(s.to))]
+                        }
+                    };
+                    (i, ends)
+                })
+                .collect()
+        };
+        let grounded = |m: usize| {
+            vec![
+                (Port::Member, End::Member(m)),
+                (Port::Housing, End::Housing),
+            ]
+        };
+        match self {
+            Kind::Member => (topo.members.iter().enumerate())
+                .filter(|(_, m)| m.role == ast::MemberRole::Fixed || m.bearing.is_some())
+                .map(|(i, _)| (i, grounded(i)))
+                .collect(),
+            Kind::GearSet => (topo.gearsets.iter().enumerate())
+                .map(|(i, g)| {
+                    (
+                        i,
+                        Port::GEAR_SET
+                            .into_iter()
+                            .zip(g.ports.map(End::Member))
+                            .collect(),
+                    )
+                })
+                .collect(),
+            // A material, named by clutches: it touches nothing.
+            Kind::Friction => Vec::new(),
+            Kind::Clutch => shifts(|a| matches!(a, Actuation::Hydraulic(_))),
+            Kind::Freewheel => shifts(|a| matches!(a, Actuation::Freewheel(_))),
+            Kind::Converter => shifts(|a| matches!(a, Actuation::Converter(_))),
+            Kind::Engine => (topo.engine.iter())
+                .map(|e| {
+                    (
+                        0,
+                        vec![
+                            (Port::Drive, End::Member(e.member)),
+                            (Port::Housing, End::Housing),
+                        ],
+                    )
+                })
+                .collect(),
+            Kind::Load => (topo.loads.iter().enumerate())
+                .map(|(i, l)| (i, grounded(l.member)))
+                .collect(),
+            Kind::Shaft => (topo.shafts.iter().enumerate())
+                .map(|(i, s)| {
+                    (
+                        i,
+                        vec![
+                            (Port::From, End::Member(s.from)),
+                            (Port::To, End::Wheel(s.to)),
+                        ],
+                    )
+                })
+                .collect(),
+            // A body, like a member: a node of its own, not an element.
+            Kind::Wheel => Vec::new(),
+            Kind::Vehicle => (topo.vehicle.iter())
+                .map(|v| {
+                    (
+                        0,
+                        vec![
+                            (Port::Front, End::Wheel(v.front)),
+                            (Port::Rear, End::Wheel(v.rear)),
+                        ],
+                    )
+                })
+                .collect(),
         }
     }
 
