@@ -13,9 +13,9 @@
 
 use crate::ast::{self, ident_name};
 use crate::check::{Checker, NameKind};
-use crate::equations::{Builder, OutputKind, Section, StateKind};
+use crate::equations::{AuditChannel, Builder, Equations, OutputKind, Section, StateKind};
 use crate::parse::{Key, ModelParser, ValueKind, kw, opt, parse_from_to, parse_name, req};
-use crate::symbolic::{Symbol, Table};
+use crate::symbolic::{Expr, Symbol, Table};
 use crate::topology::*;
 use proc_macro2::Span;
 use syn::parse::ParseStream;
@@ -620,4 +620,16 @@ pub(crate) fn equations(b: &mut Builder, topo: &Topology, pressure_inputs: &[usi
             b.terms[from].push((-1.0, ti));
         }
     }
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The clutches' and brakes' terms of the energy audit: the power each
+/// dissipates, −T·ω_slip plus its open drag.
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let powers: Vec<usize> = eq.handles.shift_elements.iter().map(|h| h.power).collect();
+    (powers.into_iter())
+        .map(|p| (AuditChannel::Clutches, eq.graph.symbol(Symbol::Local(p))))
+        .collect()
 }

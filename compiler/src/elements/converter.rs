@@ -13,9 +13,9 @@
 
 use crate::ast::{self, Number, ident_name};
 use crate::check::Checker;
-use crate::equations::{Builder, Section};
+use crate::equations::{AuditChannel, Builder, Equations, Section};
 use crate::parse::{Key, ModelParser, ValueKind, kw, opt, parse_from_to, parse_name, req};
-use crate::symbolic::Table;
+use crate::symbolic::{Expr, Symbol, Table};
 use crate::topology::*;
 use proc_macro2::Span;
 use syn::parse::ParseStream;
@@ -313,4 +313,16 @@ pub(crate) fn equations(b: &mut Builder, topo: &Topology) {
         b.terms[pump].push((-1.0, pi));
         b.terms[se.to].push((1.0, ti));
     }
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The converters' terms of the energy audit: the power lost in the fluid,
+/// in a channel of its own.
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let losses: Vec<usize> = eq.handles.converters.iter().map(|h| h.loss).collect();
+    (losses.into_iter())
+        .map(|p| (AuditChannel::Converter, eq.graph.symbol(Symbol::Local(p))))
+        .collect()
 }

@@ -9,9 +9,9 @@
 
 use crate::ast::{self, ident_name};
 use crate::check::{Checker, NameKind};
-use crate::equations::{Builder, Section};
+use crate::equations::{AuditChannel, Builder, Equations, Section};
 use crate::parse::{Key, ModelParser, ValueKind, kw, parse_name, req};
-use crate::symbolic::{Symbol, Table};
+use crate::symbolic::{Expr, Symbol, Table};
 use crate::topology::*;
 use proc_macro2::Span;
 use syn::parse::ParseStream;
@@ -156,4 +156,19 @@ pub(crate) fn equations(b: &mut Builder, topo: &Topology, throttle_input: Option
         b.terms[engine.member].push((1.0, idx));
         b.powered.push((idx, engine.member));
     }
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The engine's term of the energy audit: the power it delivers (the work
+/// every dissipation channel is balanced against).
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let Some(engine) = eq.handles.engine.clone() else {
+        return Vec::new();
+    };
+    vec![(
+        AuditChannel::Engine,
+        eq.graph.symbol(Symbol::Local(engine.power)),
+    )]
 }

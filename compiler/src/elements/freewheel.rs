@@ -12,8 +12,9 @@
 
 use crate::ast::{self, ident_name};
 use crate::check::Checker;
-use crate::equations::{Builder, OutputKind, Section, StateKind};
+use crate::equations::{AuditChannel, Builder, Equations, OutputKind, Section, StateKind};
 use crate::parse::{Key, ModelParser, ValueKind, kw, opt, parse_from_to, parse_name, req};
+use crate::symbolic::{Expr, Symbol};
 use crate::topology::*;
 use proc_macro2::Span;
 use syn::parse::ParseStream;
@@ -359,4 +360,16 @@ pub(crate) fn equations(b: &mut Builder, topo: &Topology) {
             b.terms[from].push((-fw.lock, ti));
         }
     }
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The freewheels' terms of the energy audit: the power each dissipates,
+/// in the clutches' channel.
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let powers: Vec<usize> = eq.handles.freewheels.iter().map(|h| h.power).collect();
+    (powers.into_iter())
+        .map(|p| (AuditChannel::Clutches, eq.graph.symbol(Symbol::Local(p))))
+        .collect()
 }

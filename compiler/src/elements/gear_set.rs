@@ -12,9 +12,9 @@
 
 use crate::ast::{self, GearSetKind, ident_name};
 use crate::check::{Checker, NameKind};
-use crate::equations::{Builder, Section, StateKind};
+use crate::equations::{AuditChannel, Builder, Equations, Section, StateKind};
 use crate::parse::{Key, ModelParser, ValueKind, kw, opt, parse_name, req};
-use crate::symbolic::Symbol;
+use crate::symbolic::{Expr, Symbol};
 use crate::topology::*;
 use proc_macro2::Span;
 use syn::ext::IdentExt;
@@ -559,4 +559,29 @@ pub(crate) fn gearset_row(topo: &Topology, g: usize) -> Vec<f64> {
         }
     }
     row
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The gear sets' terms of the energy audit: the damper of the compliant
+/// element, d·Δω² (eq. (1)), and, where declared, the meshing loss.
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let sets = eq.handles.gear_sets.clone();
+    let mut out = Vec::new();
+    for set in &sets {
+        let d = eq.graph.symbol(Symbol::Param(set.damping));
+        let w = eq.graph.symbol(Symbol::Local(set.discrepancy));
+        let w2 = eq.graph.powi(w, 2);
+        out.push((AuditChannel::GearDampers, eq.graph.mul(d, w2)));
+    }
+    for set in &sets {
+        if let Some(loss) = set.mesh_loss {
+            out.push((
+                AuditChannel::MeshLosses,
+                eq.graph.symbol(Symbol::Local(loss)),
+            ));
+        }
+    }
+    out
 }

@@ -8,8 +8,9 @@
 
 use crate::ast::{self, ident_name};
 use crate::check::{Checker, NameKind};
-use crate::equations::{Builder, Section};
+use crate::equations::{AuditChannel, Builder, Equations, Section};
 use crate::parse::{Key, ModelParser, ValueKind, kw, parse_name, req};
+use crate::symbolic::{Expr, Symbol};
 use crate::topology::*;
 use proc_macro2::Span;
 use syn::parse::ParseStream;
@@ -138,4 +139,19 @@ pub(crate) fn viscous(
         torque: li,
         power: usize::MAX,
     }
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The loads' terms of the energy audit, and the members' bearing drag (a
+/// viscous load the member owns, built with the loads): the power T·ω each
+/// takes.
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let powers: Vec<usize> = (eq.handles.loads.iter().chain(&eq.handles.bearings))
+        .map(|h| h.power)
+        .collect();
+    (powers.into_iter())
+        .map(|p| (AuditChannel::Loads, eq.graph.symbol(Symbol::Local(p))))
+        .collect()
 }

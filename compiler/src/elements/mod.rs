@@ -15,6 +15,7 @@
 //! | how its declaration parses | [`Kind::parse`] | [`crate::parse`] |
 //! | which members it connects | [`Kind::connects`] | the "not connected to any element" check |
 //! | what each element touches, port by port | [`Kind::ports`] | the topology graph ([`Topology::connect`]) and the power flow walking it |
+//! | what it dissipates | [`Kind::audit_terms`] | [`crate::equations::derive_audited`] |
 //! | when its equations are built | [`EQUATION_ORDER`], [`Kind::inputs`], [`Kind::equations`] | [`crate::equations::derive`] |
 //!
 //! The order of [`EQUATION_ORDER`] is the order of the states, inputs,
@@ -35,7 +36,7 @@ pub mod vehicle;
 pub mod wheel;
 
 use crate::ast;
-use crate::equations::Builder;
+use crate::equations::{AuditChannel, Builder, Equations};
 use crate::parse::{ModelParser, kw};
 use crate::symbolic::Expr;
 use crate::topology::{Actuation, End, Port, Topology};
@@ -311,6 +312,30 @@ impl Kind {
                     )
                 })
                 .collect(),
+        }
+    }
+
+    /// This kind's terms of the energy audit
+    /// ([`crate::equations::derive_audited`]): per channel, the power its
+    /// elements dissipate (the engine's: the power it delivers), found
+    /// through the handles. A kind that dissipates and answers nothing here
+    /// leaves the audit's balance open, which the energy-balance tests
+    /// (`tests/any_model.rs`, `tests/random_gearbox.rs` and each element's
+    /// own test file) measure.
+    pub(crate) fn audit_terms(self, eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+        match self {
+            Kind::Engine => engine::audit_terms(eq),
+            Kind::GearSet => gear_set::audit_terms(eq),
+            Kind::Clutch => clutch::audit_terms(eq),
+            Kind::Freewheel => freewheel::audit_terms(eq),
+            Kind::Converter => converter::audit_terms(eq),
+            // With the loads: a bearing is a viscous load the member owns.
+            Kind::Load => load::audit_terms(eq),
+            Kind::Shaft => shaft::audit_terms(eq),
+            // The tires' and rolling losses need the body's speed: with it.
+            Kind::Vehicle => vehicle::audit_terms(eq),
+            // Bodies and a material: they store energy or dissipate none.
+            Kind::Member | Kind::Friction | Kind::Wheel => Vec::new(),
         }
     }
 

@@ -8,9 +8,9 @@
 
 use crate::ast::{self, ident_name};
 use crate::check::{Checker, NameKind};
-use crate::equations::{Builder, Section, StateKind};
+use crate::equations::{AuditChannel, Builder, Equations, Section, StateKind};
 use crate::parse::{Key, ModelParser, ValueKind, kw, opt, parse_from_to, parse_name, req};
-use crate::symbolic::Expr;
+use crate::symbolic::{Expr, Symbol};
 use crate::topology::*;
 use proc_macro2::Span;
 use std::collections::HashMap;
@@ -235,4 +235,20 @@ pub(crate) fn equations(
         wheel_drive[shaft.to].push((u0, t));
     }
     wheel_drive
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The shafts' terms of the energy audit: the damper, d·φ̇².
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let shafts = eq.handles.shafts.clone();
+    let mut out = Vec::new();
+    for shaft in &shafts {
+        let d = eq.graph.symbol(Symbol::Param(shaft.damping));
+        let w = eq.graph.symbol(Symbol::Local(shaft.twist_rate));
+        let w2 = eq.graph.powi(w, 2);
+        out.push((AuditChannel::ShaftDampers, eq.graph.mul(d, w2)));
+    }
+    out
 }

@@ -11,9 +11,9 @@
 use super::wheel::WheelHandles;
 use crate::ast::{self, ident_name};
 use crate::check::{Checker, NameKind};
-use crate::equations::{Builder, OutputKind, Section, StateKind};
+use crate::equations::{AuditChannel, Builder, Equations, OutputKind, Section, StateKind};
 use crate::parse::{Key, ModelParser, ValueKind, kw, parse_name, req};
-use crate::symbolic::Expr;
+use crate::symbolic::{Expr, Symbol};
 use crate::topology::*;
 use proc_macro2::Span;
 use std::collections::HashSet;
@@ -439,4 +439,34 @@ pub(crate) fn equations(
             b.derivatives[wheels[wi].0] = Some(dw);
         }
     }
+}
+
+// ---------------------------------------------------------------------------
+// Energy audit
+
+/// The vehicle's terms of the energy audit, with its wheels': per wheel the
+/// tire's slip loss F_x·(ω·r − v) and the rolling resistance F_roll·ω·r,
+/// and the body's air drag F_w·v. Without a vehicle the wheels have no
+/// road to lose power to.
+pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
+    let Some(veh) = eq.handles.vehicle.clone() else {
+        return Vec::new();
+    };
+    let wheels = eq.handles.wheels.clone();
+    let g = &mut eq.graph;
+    let v = g.symbol(Symbol::State(veh.velocity));
+    let mut out = Vec::new();
+    for wheel in &wheels {
+        let w = g.symbol(Symbol::State(wheel.speed));
+        let r = g.symbol(Symbol::Param(wheel.radius));
+        let fx = g.symbol(Symbol::Local(wheel.forces.0));
+        let fr = g.symbol(Symbol::Local(wheel.forces.1));
+        let wr = g.mul(w, r);
+        let slip = g.sub(wr, v);
+        out.push((AuditChannel::TireSlip, g.mul(fx, slip)));
+        out.push((AuditChannel::Rolling, g.mul(fr, wr)));
+    }
+    let fw = g.symbol(Symbol::Local(veh.air_drag));
+    out.push((AuditChannel::Drag, g.mul(fw, v)));
+    out
 }

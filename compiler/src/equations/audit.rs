@@ -45,6 +45,20 @@ pub const AUDIT_CHANNELS: [(AuditChannel, &str, &str); 8] = [
     ),
 ];
 
+/// The channels a model has only when some element feeds them.
+const OPTIONAL_CHANNELS: [(AuditChannel, &str, &str); 2] = [
+    (
+        AuditChannel::MeshLosses,
+        "W_mesh",
+        "work lost in the gear meshes (∫P_mesh)",
+    ),
+    (
+        AuditChannel::Converter,
+        "W_converter",
+        "work lost in the torque converters' fluid (∫P_converter)",
+    ),
+];
+
 /// [`derive`] plus eight quadrature states that integrate the engine work and
 /// every dissipation channel, so that an energy balance
 ///
@@ -61,90 +75,26 @@ pub fn derive_audited(topo: &Topology) -> Equations {
     let mut eq = derive(topo);
     let name = format!("{}Audit", eq.name);
     eq.name = name;
-    let mut channels: Vec<Vec<Expr>> = vec![Vec::new(); AUDIT_CHANNELS.len()];
-    let sym = |eq: &mut Equations, s: Symbol| eq.graph.symbol(s);
-    let h = eq.handles.clone();
-    // Every term is found through the handles recorded while the equations
-    // were built, never by a rebuilt name.
-    // Engine.
-    if let Some(engine) = h.engine {
-        channels[0].push(sym(&mut eq, Symbol::Local(engine.power)));
+    // Every term comes from its kind (`Kind::audit_terms`), found through
+    // the handles recorded while the equations were built.
+    let mut terms: Vec<(AuditChannel, Expr)> = Vec::new();
+    for kind in EQUATION_ORDER {
+        terms.extend(kind.audit_terms(&mut eq));
     }
-    // Clutches, brakes and freewheels.
-    for p in (h.shift_elements.iter().map(|h| h.power)).chain(h.freewheels.iter().map(|h| h.power))
-    {
-        channels[1].push(sym(&mut eq, Symbol::Local(p)));
-    }
-    // Gear-set dampers d·Δω².
-    for set in &h.gear_sets {
-        let d = sym(&mut eq, Symbol::Param(set.damping));
-        let w = sym(&mut eq, Symbol::Local(set.discrepancy));
-        let w2 = eq.graph.powi(w, 2);
-        channels[2].push(eq.graph.mul(d, w2));
-    }
-    // Shaft dampers d·φ̇².
-    for shaft in &h.shafts {
-        let d = sym(&mut eq, Symbol::Param(shaft.damping));
-        let w = sym(&mut eq, Symbol::Local(shaft.twist_rate));
-        let w2 = eq.graph.powi(w, 2);
-        channels[3].push(eq.graph.mul(d, w2));
-    }
-    // Tires, rolling resistance, drag.
-    if let Some(veh) = h.vehicle {
-        let v = sym(&mut eq, Symbol::State(veh.velocity));
-        for wheel in &h.wheels {
-            let w = sym(&mut eq, Symbol::State(wheel.speed));
-            let r = sym(&mut eq, Symbol::Param(wheel.radius));
-            let fx = sym(&mut eq, Symbol::Local(wheel.forces.0));
-            let fr = sym(&mut eq, Symbol::Local(wheel.forces.1));
-            let wr = eq.graph.mul(w, r);
-            let sl = eq.graph.sub(wr, v);
-            channels[4].push(eq.graph.mul(fx, sl));
-            channels[5].push(eq.graph.mul(fr, wr));
-        }
-        let fw = sym(&mut eq, Symbol::Local(veh.air_drag));
-        channels[6].push(eq.graph.mul(fw, v));
-    }
-    // Viscous loads and bearing drag.
-    for load in h.loads.iter().chain(&h.bearings) {
-        channels[7].push(sym(&mut eq, Symbol::Local(load.power)));
-    }
-    // Meshing losses: a ninth channel, only in models that have them (so the
-    // lossless models keep their eight quadratures).
-    let mesh: Vec<usize> = eq
-        .handles
-        .gear_sets
-        .iter()
-        .filter_map(|h| h.mesh_loss)
+    // The eight base channels always; meshing losses and converters only
+    // in models that have them (so the lossless models keep their eight
+    // quadratures).
+    let listed: Vec<(AuditChannel, &str, &str)> = (AUDIT_CHANNELS.iter())
+        .chain(
+            OPTIONAL_CHANNELS
+                .iter()
+                .filter(|c| terms.iter().any(|t| t.0 == c.0)),
+        )
+        .copied()
         .collect();
-    let mut listed: Vec<(AuditChannel, &str, &str)> = AUDIT_CHANNELS.to_vec();
-    if !mesh.is_empty() {
-        listed.push((
-            AuditChannel::MeshLosses,
-            "W_mesh",
-            "work lost in the gear meshes (∫P_mesh)",
-        ));
-        channels.push(
-            mesh.into_iter()
-                .map(|i| sym(&mut eq, Symbol::Local(i)))
-                .collect(),
-        );
-    }
-    // Torque converters: a channel of their own, only where there are any.
-    let converters: Vec<usize> = eq.handles.converters.iter().map(|h| h.loss).collect();
-    if !converters.is_empty() {
-        listed.push((
-            AuditChannel::Converter,
-            "W_converter",
-            "work lost in the torque converters' fluid (∫P_converter)",
-        ));
-        channels.push(
-            converters
-                .into_iter()
-                .map(|i| sym(&mut eq, Symbol::Local(i)))
-                .collect(),
-        );
-    }
+    let channels: Vec<Vec<Expr>> = (listed.iter())
+        .map(|c| (terms.iter()).filter(|t| t.0 == c.0).map(|t| t.1).collect())
+        .collect();
     for (&(channel, state, doc), terms) in listed.iter().zip(channels) {
         let power = eq.graph.sum(&terms);
         let li = eq.locals.len();
