@@ -164,7 +164,7 @@ pub(crate) fn equations(b: &mut Builder, topo: &Topology, throttle_input: Option
 /// The engine's term of the energy audit: the power it delivers (the work
 /// every dissipation channel is balanced against).
 pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
-    let Some(engine) = eq.handles.engine.clone() else {
+    let Some(engine) = eq.handles.engine else {
         return Vec::new();
     };
     vec![(

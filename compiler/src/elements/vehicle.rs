@@ -449,7 +449,7 @@ pub(crate) fn equations(
 /// and the body's air drag F_w·v. Without a vehicle the wheels have no
 /// road to lose power to.
 pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
-    let Some(veh) = eq.handles.vehicle.clone() else {
+    let Some(veh) = eq.handles.vehicle else {
         return Vec::new();
     };
     let wheels = eq.handles.wheels.clone();
