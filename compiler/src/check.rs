@@ -1,7 +1,9 @@
 //! Checker: [`ast::Model`] → [`Topology`].
 //!
 //! Resolves every name to an index, validates every number, fills in the
-//! defaults, builds the member/element graph and finally asks
+//! defaults (each kind's checks are in its module under
+//! [`crate::elements`]), builds the topology graph
+//! ([`Topology::connect`]) and finally asks
 //! [`crate::analysis::gear_diagnostics`] whether every gear of the shift
 //! matrix leaves exactly one degree of freedom. All problems are reported at
 //! once, in source order, each at the token that causes it.
@@ -17,11 +19,11 @@
 //! | `sigma1` | critically damped bristle mode: σ1 = 2·√(σ0·J_min/(F_N,max·R_f·n_f)), F_N,max = max_pressure·A_p − F_spr, J_min the smaller inertia of the clutch's two members (the braked member's for a brake) |
 //! | shaft `ratio` | [`DEFAULT_SHAFT_RATIO`] = 1 |
 //! | freewheel `locks` | `backward`: it blocks backward rotation of `to` relative to `from` (or the housing) |
-//! | freewheel `drag` | [`DEFAULT_FREEWHEEL_DRAG`] = 0.5 N·m (at most half the capacity) |
-//! | freewheel `stiffness` | [`DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY`] × capacity (the full capacity at 1 mrad of wind-up) |
+//! | freewheel `drag` | [`DEFAULT_FREEWHEEL_DRAG`](crate::topology::DEFAULT_FREEWHEEL_DRAG) = 0.5 N·m (at most half the capacity) |
+//! | freewheel `stiffness` | [`DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY`](crate::topology::DEFAULT_FREEWHEEL_STIFFNESS_PER_CAPACITY) × capacity (the full capacity at 1 mrad of wind-up) |
 //! | freewheel `damping` | critical for the sprag mode: d = 2·√(c·J), J the smaller inertia of its members (its member's against the housing) |
-//! | freewheel torque band | [`Freewheel::default_band`]: the overrun torque equals the drag to 10⁻⁴ |
-//! | converter `speed_band` | [`DEFAULT_CONVERTER_SPEED_BAND`] = 1 rad/s |
+//! | freewheel torque band | [`Freewheel::default_band`](crate::topology::Freewheel::default_band): the overrun torque equals the drag to 10⁻⁴ |
+//! | converter `speed_band` | [`DEFAULT_CONVERTER_SPEED_BAND`](crate::topology::DEFAULT_CONVERTER_SPEED_BAND) = 1 rad/s |
 //!
 //! The engine curve's speeds are converted from rpm to rad/s (× 2π/60) and
 //! k = z_ring / z_sun.

@@ -178,7 +178,7 @@ pub struct Topology {
 
 impl Topology {
     /// Builds [`Self::graph`] from every kind's ports
-    /// ([`Kind::ports`], asked of every kind in [`ALL`] order): node 0 is
+    /// (`Kind::ports`, asked of every kind in [`ALL`] order): node 0 is
     /// the housing, then the members and the wheels, then one node per
     /// element with an edge per port. A port whose end is out of range (a
     /// topology that resolved only in part, after errors) is left out.

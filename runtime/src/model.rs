@@ -598,8 +598,8 @@ impl<'a, S: AsRef<str>> Description<'a, S> {
 
 /// What the value of a parameter or input must satisfy for the equations to
 /// mean what they say: the checks the compiler makes of declared values
-/// (`compiler/src/check.rs`), for whoever sets a value at run time
-/// ([`Model::set_param`] does not check). Derived from a quantity's role in
+/// (each kind's in `compiler/src/elements/<kind>.rs`), for whoever sets a
+/// value at run time ([`Model::set_param`] does not check). Derived from a quantity's role in
 /// the [`Description`] ([`Description::param_bound`],
 /// [`Description::input_bound`]), so generated and interpreted models agree
 /// without a table of their own.

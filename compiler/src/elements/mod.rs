@@ -11,12 +11,12 @@
 //!
 //! | question | here | used by |
 //! |---|---|---|
-//! | which keywords declare it | [`Kind::keywords`], [`Kind::starts`] | the parser's dispatch and its "expected one of" list |
-//! | how its declaration parses | [`Kind::parse`] | [`crate::parse`] |
-//! | which members it connects | [`Kind::connects`] | the "not connected to any element" check |
-//! | what each element touches, port by port | [`Kind::ports`] | the topology graph ([`Topology::connect`]) and the power flow walking it |
-//! | what it dissipates | [`Kind::audit_terms`] | [`crate::equations::derive_audited`] |
-//! | when its equations are built | [`EQUATION_ORDER`], [`Kind::inputs`], [`Kind::equations`] | [`crate::equations::derive`] |
+//! | which keywords declare it | `Kind::keywords`, `Kind::starts` | the parser's dispatch and its "expected one of" list |
+//! | how its declaration parses | `Kind::parse` | [`crate::parse`] |
+//! | which members it connects | `Kind::connects` | the "not connected to any element" check |
+//! | what each element touches, port by port | `Kind::ports` | the topology graph ([`Topology::connect`]) and the power flow walking it |
+//! | what it dissipates | `Kind::audit_terms` | [`crate::equations::derive_audited`] |
+//! | when its equations are built | [`EQUATION_ORDER`], `Kind::inputs`, `Kind::equations` | [`crate::equations::derive`] |
 //!
 //! The order of [`EQUATION_ORDER`] is the order of the states, inputs,
 //! parameters and locals of every generated model (members' speeds first, as

@@ -59,7 +59,7 @@ const OPTIONAL_CHANNELS: [(AuditChannel, &str, &str); 2] = [
     ),
 ];
 
-/// [`derive`] plus eight quadrature states that integrate the engine work and
+/// [`derive()`](super::derive) plus eight quadrature states that integrate the engine work and
 /// every dissipation channel, so that an energy balance
 ///
 /// W_engine = ΔE_kin + ΔE_spring + W_clutches + W_gear_dampers + W_shaft_dampers

@@ -26,7 +26,7 @@
 //! and they are the model's named outputs (every torque, power, slip, friction
 //! coefficient and clamp force, computed in situ).
 //!
-//! This file holds the system's types and [`derive`], which asks every kind
+//! This file holds the system's types and [`derive()`], which asks every kind
 //! ([`crate::elements`]) for its quantities; `builder.rs` is what they write
 //! into, `balance.rs` closes the member balances, `expand.rs` inlines and
 //! differentiates, `audit.rs` adds the energy quadratures. The physics of
