@@ -144,13 +144,7 @@ pub fn run(args: &PowerflowArgs) -> Result<(), CliError> {
 
     let mut files = Vec::new();
     if args.svg.is_some() || args.dot.is_some() {
-        let diagram = FlowDiagram::new(
-            topo,
-            pf,
-            &element_names(topo, &gear.elements),
-            threshold,
-            title.clone(),
-        );
+        let diagram = FlowDiagram::new(topo, pf, &gear.elements, threshold, title.clone());
         if let Some(path) = &args.svg {
             files.push((path.clone(), svg::render(&diagram).into_bytes()));
         }

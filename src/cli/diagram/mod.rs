@@ -2,8 +2,9 @@
 //! Graphviz DOT ([`dot`]) and as a hand-laid SVG in the spirit of the paper's
 //! Fig. 4 ([`svg`]).
 //!
-//! [`FlowDiagram`] rebuilds the flow graph of
-//! [`power_flow`](orrery::compiler::analysis::power_flow) from its branches:
+//! [`FlowDiagram`] lays out the flow graph of
+//! [`power_flow`](orrery::compiler::analysis::power_flow) from its branches,
+//! each found through its port's edge in the topology graph:
 //! one node per member, gear set and shift element, plus the engine and the
 //! load; one edge per port whose |fraction| exceeds the threshold, in the
 //! direction the power flows (member → element when the port power is
@@ -14,7 +15,9 @@ pub mod dot;
 pub mod svg;
 
 use orrery::compiler::analysis::PowerFlow;
-use orrery::compiler::topology::Topology;
+use orrery::compiler::analysis::powerflow::PortId;
+use orrery::compiler::elements::Kind as ElementKind;
+use orrery::compiler::topology::{Element, Node as TopologyNode, Topology};
 use std::collections::HashSet;
 
 /// What a node stands for.
@@ -82,11 +85,13 @@ impl FlowDiagram {
     /// The diagram of `flow` on `topo`: ports with |fraction| ≤ `threshold`
     /// (or not finite) carry no edge.
     /// Idle edges are drawn for gear-set ports and for the `engaged` shift
-    /// elements only (a released clutch carries nothing and is left out).
+    /// elements (indices into `topo.shift_elements`) only: a released
+    /// clutch carries nothing and is left out. Each branch finds its
+    /// element through its port's edge in the topology graph, never by name.
     pub fn new(
         topo: &Topology,
         flow: &PowerFlow,
-        engaged: &[String],
+        engaged: &[usize],
         threshold: f64,
         title: String,
     ) -> FlowDiagram {
@@ -99,40 +104,66 @@ impl FlowDiagram {
         };
         nodes.extend(topo.members.iter().map(|m| node(&m.name, Kind::Member)));
         let members = nodes.len();
-        nodes.extend(topo.gearsets.iter().map(|g| node(&g.name, Kind::GearSet)));
-        nodes.extend(
-            topo.shift_elements
-                .iter()
-                .map(|s| node(&s.name, Kind::Shift)),
-        );
-        let element_node = |nodes: &mut Vec<Node>, name: &str, port: &str| -> usize {
-            if let Some(i) = nodes[members..].iter().position(|n| n.name == name) {
-                return members + i;
+        // Members first, then gear sets and shift elements (topology
+        // order), then the ends of the gearbox as the branches name them.
+        let element = |index, kind| Element { kind, index };
+        let mut elements: Vec<Option<Element>> = vec![None; members];
+        for g in 0..topo.gearsets.len() {
+            let e = element(g, ElementKind::GearSet);
+            nodes.push(node(topo.element_name(e), Kind::GearSet));
+            elements.push(Some(e));
+        }
+        for s in 0..topo.shift_elements.len() {
+            if let Some(e) = topo.shift_element_ref(s) {
+                nodes.push(node(topo.element_name(e), Kind::Shift));
+                elements.push(Some(e));
             }
-            let kind = if port == "engine" {
-                Kind::Engine
-            } else {
-                Kind::Load
-            };
-            nodes.push(node(name, kind));
-            nodes.len() - 1
-        };
+        }
+        let mut ends: Vec<(PortId, usize)> = Vec::new();
         let mut edges = Vec::new();
         for b in &flow.branches {
             if b.member >= members || !b.fraction.is_finite() {
                 continue;
             }
+            let at = match b.id {
+                PortId::Edge(edge) => {
+                    let Some((a, _)) = topo.graph.edge_endpoints(edge) else {
+                        continue;
+                    };
+                    let TopologyNode::Element(e) = topo.graph[a] else {
+                        continue;
+                    };
+                    let Some(i) = elements.iter().position(|x| *x == Some(e)) else {
+                        continue;
+                    };
+                    let released = matches!(
+                        e.kind,
+                        ElementKind::Clutch | ElementKind::Freewheel | ElementKind::Converter
+                    ) && !engaged.contains(&e.index);
+                    if b.fraction.abs() <= threshold && released {
+                        continue;
+                    }
+                    i
+                }
+                end => match ends.iter().find(|(id, _)| *id == end) {
+                    Some(&(_, i)) => i,
+                    None => {
+                        let kind = if end == PortId::Source {
+                            Kind::Engine
+                        } else {
+                            Kind::Load
+                        };
+                        nodes.push(node(&b.element, kind));
+                        ends.push((end, nodes.len() - 1));
+                        nodes.len() - 1
+                    }
+                },
+            };
             let idle = b.fraction.abs() <= threshold;
-            let released =
-                topo.shift_element(&b.element).is_some() && !engaged.contains(&b.element);
-            if idle && released {
-                continue;
-            }
-            let e = element_node(&mut nodes, &b.element, &b.port);
             let (from, to) = if b.power > 0.0 || idle {
-                (b.member, e)
+                (b.member, at)
             } else {
-                (e, b.member)
+                (at, b.member)
             };
             edges.push(Edge {
                 from,
@@ -143,6 +174,8 @@ impl FlowDiagram {
                 idle,
             });
         }
+        // Loops and junctions are reported by node name; names are unique
+        // in a model (the checker refuses a duplicate).
         let loop_pairs: HashSet<(&str, &str)> = flow
             .loops
             .iter()
