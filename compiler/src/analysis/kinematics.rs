@@ -12,9 +12,9 @@
 
 use super::linalg;
 use crate::diagnostic::Diagnostic;
+use crate::elements::ROW_ORDER;
 pub use crate::elements::member::fixed_members;
-use crate::elements::{gear_set::gearset_row, member::fixed_row, shift::shift_row};
-use crate::topology::Topology;
+use crate::topology::{Element, Topology};
 use nalgebra::{DMatrix, DVector};
 
 /// Kinematics of one combination of engaged shift elements.
@@ -52,21 +52,19 @@ pub(crate) fn sanitize(topo: &Topology, engaged: &[usize]) -> Vec<usize> {
 /// fixed member (ground in every gear), then every torque converter — for
 /// the rigid analyses a 1:1 coupling of pump and turbine in every gear (its
 /// steady state as SR → 1, or locked up), so ratios and statics are the
-/// gearbox's.
+/// gearbox's. Each kind answers for its own rows (`Kind::rows`, asked in
+/// [`ROW_ORDER`]); [`labelled_rows`] keeps the element of each.
 pub fn constraint_rows(topo: &Topology, elements: &[usize]) -> Vec<Vec<f64>> {
-    (0..topo.gearsets.len())
-        .map(|g| gearset_row(topo, g))
-        .chain(
-            (elements.iter())
-                .filter(|&&s| {
-                    topo.shift_elements
-                        .get(s)
-                        .is_none_or(|e| e.converter().is_none())
-                })
-                .map(|&s| shift_row(topo, s)),
-        )
-        .chain(fixed_members(topo).into_iter().map(|m| fixed_row(topo, m)))
-        .chain(topo.converters().map(|c| shift_row(topo, c)))
+    labelled_rows(topo, elements)
+        .into_iter()
+        .map(|(_, row)| row)
+        .collect()
+}
+
+/// [`constraint_rows`] with the element each row belongs to.
+pub fn labelled_rows(topo: &Topology, elements: &[usize]) -> Vec<(Element, Vec<f64>)> {
+    (ROW_ORDER.into_iter())
+        .flat_map(|kind| kind.rows(topo, elements))
         .collect()
 }
 

@@ -17,9 +17,10 @@
 //! degree of freedom has exactly one solution (the system is square, or
 //! over-determined and consistent).
 
-use super::kinematics::{constraint_rows, fixed_members, kinematics, sanitize};
+use super::kinematics::{kinematics, labelled_rows, sanitize};
 use super::linalg;
-use crate::topology::Topology;
+use crate::elements::Kind;
+use crate::topology::{Element, Topology};
 use nalgebra::{DMatrix, DVector};
 
 /// Static equilibrium of a gear per unit input torque.
@@ -73,23 +74,28 @@ pub fn statics_with_mesh_factors(
         .copied()
         .filter(|e| !kin.idle.contains(e))
         .collect();
-    let mut rows = constraint_rows(topo, &carrying);
-    let sets = topo.gearsets.len();
+    let labelled = labelled_rows(topo, &carrying);
     let coefficients: Vec<[f64; 3]> = topo
         .gearsets
         .iter()
         .enumerate()
         .map(|(g, set)| set.torque_coefficients(factors.get(g).copied().unwrap_or(1.0)))
         .collect();
-    // The first rows are the gear sets' (kinematics::constraint_rows); as
-    // torque columns they carry the (possibly lossy) torque coefficients.
-    for (g, set) in topo.gearsets.iter().enumerate() {
-        let row = &mut rows[g];
-        row.iter_mut().for_each(|x| *x = 0.0);
-        for (&member, c) in set.ports.iter().zip(coefficients[g]) {
-            row[member] += c;
-        }
-    }
+    // The gear sets' rows as torque columns carry the (possibly lossy)
+    // torque coefficients instead of the kinematic ones.
+    let rows: Vec<Vec<f64>> = (labelled.iter())
+        .map(|(element, row)| match element.kind {
+            Kind::GearSet => {
+                let mut row = vec![0.0; n];
+                let set = &topo.gearsets[element.index];
+                for (&member, c) in set.ports.iter().zip(coefficients[element.index]) {
+                    row[member] += c;
+                }
+                row
+            }
+            _ => row.clone(),
+        })
+        .collect();
     let unknowns = rows.len() + 1;
     let mut a = DMatrix::zeros(n, unknowns);
     for (j, row) in rows.iter().enumerate() {
@@ -101,36 +107,35 @@ pub fn statics_with_mesh_factors(
     let b = DVector::from_fn(n, |i, _| if i == topo.input { 1.0 } else { 0.0 });
     let x = linalg::solve_unique(&a, &b)?;
 
-    let gearset_torques = coefficients
-        .iter()
-        .enumerate()
-        .map(|(g, n)| n.map(|c| -c * x[g]))
-        .collect();
-    let shift_torques: Vec<(usize, f64)> = engaged
-        .iter()
-        .map(|&e| {
-            let t = carrying
-                .iter()
-                .position(|&c| c == e)
-                .map_or(0.0, |j| x[sets + j]);
-            (e, t)
+    // Each multiplier belongs to its row's element.
+    let multiplier = |element: Element| {
+        (labelled.iter())
+            .position(|(e, _)| *e == element)
+            .map(|j| x[j])
+    };
+    let gearset_torques = (coefficients.iter().enumerate())
+        .map(|(g, n)| {
+            let t = multiplier(Element {
+                kind: Kind::GearSet,
+                index: g,
+            });
+            n.map(|c| -c * t.unwrap_or(0.0))
         })
         .collect();
-    let fixed = fixed_members(topo);
-    let fixed_torques = fixed
-        .iter()
-        .enumerate()
-        .map(|(j, &m)| (m, x[sets + carrying.len() + j]))
+    // The engaged elements in the order engaged (idle ones with 0), then
+    // the converters, which carry their rigid coupling's torque in every
+    // gear.
+    let converters = (labelled.iter()).filter(|(e, _)| e.kind == Kind::Converter);
+    let shift_torques = (engaged.iter())
+        .map(|&e| {
+            let t = topo.shift_element_ref(e).and_then(multiplier);
+            (e, t.unwrap_or(0.0))
+        })
+        .chain(converters.map(|(e, _)| (e.index, multiplier(*e).unwrap_or(0.0))))
         .collect();
-    // Torque converters carry their rigid coupling's torque in every gear;
-    // they are listed after the engaged elements.
-    let first = sets + carrying.len() + fixed.len();
-    let shift_torques = (shift_torques.into_iter())
-        .chain(
-            topo.converters()
-                .enumerate()
-                .map(|(j, c)| (c, x[first + j])),
-        )
+    let fixed_torques = (labelled.iter())
+        .filter(|(e, _)| e.kind == Kind::Member)
+        .map(|(e, _)| (e.index, multiplier(*e).unwrap_or(0.0)))
         .collect();
     Some(Statics {
         fixed_torques,

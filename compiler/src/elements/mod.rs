@@ -15,6 +15,7 @@
 //! | how its declaration parses | `Kind::parse` | [`crate::parse`] |
 //! | which members it connects | `Kind::connects` | the "not connected to any element" check |
 //! | what each element touches, port by port | `Kind::ports` | the topology graph ([`Topology::connect`]) and the power flow walking it |
+//! | its rigid constraint rows | `Kind::rows`, [`ROW_ORDER`] | [`crate::analysis::kinematics::constraint_rows`]: the DOF check, ratios, statics, initial speeds |
 //! | what it dissipates | `Kind::audit_terms` | [`crate::equations::derive_audited`] |
 //! | when its equations are built | [`EQUATION_ORDER`], `Kind::inputs`, `Kind::equations` | [`crate::equations::derive`] |
 //!
@@ -39,7 +40,7 @@ use crate::ast;
 use crate::equations::{AuditChannel, Builder, Equations};
 use crate::parse::{ModelParser, kw};
 use crate::symbolic::Expr;
-use crate::topology::{Actuation, End, Port, Topology};
+use crate::topology::{Actuation, Element, End, Port, Topology};
 use proc_macro2::Span;
 use syn::Ident;
 use syn::parse::ParseStream;
@@ -105,6 +106,24 @@ pub const EQUATION_ORDER: [Kind; 11] = [
     Kind::Load,
     Kind::Wheel,
     Kind::Shaft,
+    Kind::Vehicle,
+];
+
+/// The order the kinds' rigid rows are stacked in
+/// ([`crate::analysis::kinematics::constraint_rows`]): the gear sets, the
+/// gear's engaged elements, the fixed members, the converters (appended last
+/// so the simulator can drop them for a slipping start).
+pub const ROW_ORDER: [Kind; 11] = [
+    Kind::GearSet,
+    Kind::Clutch,
+    Kind::Freewheel,
+    Kind::Member,
+    Kind::Converter,
+    Kind::Friction,
+    Kind::Engine,
+    Kind::Load,
+    Kind::Shaft,
+    Kind::Wheel,
     Kind::Vehicle,
 ];
 
@@ -315,6 +334,46 @@ impl Kind {
         }
     }
 
+    /// This kind's rigid constraint rows over the member speeds (the rigid
+    /// form of its equations, for the kinematics and the statics), each
+    /// labelled with its element, for a gear that engages the shift elements
+    /// `engaged` (indices into [`Topology::shift_elements`]). Asked in
+    /// [`ROW_ORDER`]; a row's place is its statics multiplier's column.
+    pub(crate) fn rows(self, topo: &Topology, engaged: &[usize]) -> Vec<(Element, Vec<f64>)> {
+        let element = |index| Element { kind: self, index };
+        match self {
+            // Δω = n·ω = 0 (eq. (1) with a rigid carrier), in every gear.
+            Kind::GearSet => (0..topo.gearsets.len())
+                .map(|g| (element(g), gear_set::gearset_row(topo, g)))
+                .collect(),
+            // The engaged clutches, brakes and freewheels stick: one list in
+            // the gear's order (the order its elements' torques are
+            // reported in), answered here for both kinds.
+            Kind::Clutch => (engaged.iter())
+                .filter_map(|&s| topo.shift_element_ref(s))
+                .filter(|e| matches!(e.kind, Kind::Clutch | Kind::Freewheel))
+                .map(|e| (e, shift::shift_row(topo, e.index)))
+                .collect(),
+            Kind::Freewheel => Vec::new(),
+            // A fixed member is ground in every gear.
+            Kind::Member => (member::fixed_members(topo).into_iter())
+                .map(|m| (element(m), member::fixed_row(topo, m)))
+                .collect(),
+            // A converter couples pump and turbine 1:1 in every gear for the
+            // rigid analyses (its steady state as SR → 1, or locked up).
+            Kind::Converter => (topo.converters())
+                .map(|c| (element(c), shift::shift_row(topo, c)))
+                .collect(),
+            // Compliant or outside the gearbox: no rigid row.
+            Kind::Friction
+            | Kind::Engine
+            | Kind::Load
+            | Kind::Shaft
+            | Kind::Wheel
+            | Kind::Vehicle => Vec::new(),
+        }
+    }
+
     /// This kind's terms of the energy audit
     /// ([`crate::equations::derive_audited`]): per channel, the power its
     /// elements dissipate (the engine's: the power it delivers), found
@@ -430,7 +489,7 @@ gears { 1: LU }
 
     #[test]
     fn every_kind_is_listed_once_and_built_once() {
-        for order in [ALL, EQUATION_ORDER] {
+        for order in [ALL, EQUATION_ORDER, ROW_ORDER] {
             let mut sorted: Vec<String> = order.iter().map(|k| format!("{k:?}")).collect();
             sorted.sort();
             sorted.dedup();
