@@ -68,19 +68,11 @@ pub fn listing(eq: &Equations) -> String {
             }
         }
     }
-    let sections = [
-        (Section::GearSets, "Gear sets (eq. (1))"),
-        (
-            Section::Friction,
-            "Shift elements (booster and LuGre friction)",
-        ),
-        (Section::Engine, "Engine"),
-        (Section::LoadSide, "Load side (shafts, wheels, vehicle)"),
-        (Section::Fixed, "Fixed members (torque of the housing)"),
-        (Section::Powers, "Element powers"),
-        (Section::Audit, "Energy audit"),
-    ];
-    for (section, title) in sections {
+    // A section left out of `Section::ALL` would drop its locals from the
+    // listing; the listing tests run with this check.
+    debug_assert!(eq.locals.iter().all(|l| Section::ALL.contains(&l.section)));
+    for section in Section::ALL {
+        let title = section.title();
         let locals: Vec<_> = eq.locals.iter().filter(|l| l.section == section).collect();
         let states: Vec<usize> = (0..eq.states.len())
             .filter(|&i| state_section(eq, i) == Some(section))

@@ -111,12 +111,38 @@ pub enum Section {
     Engine,
     /// Shafts, wheels, tires and vehicle.
     LoadSide,
-    /// Element powers.
-    Powers,
     /// Fixed members: the torque the housing exerts on each.
     Fixed,
+    /// Element powers.
+    Powers,
     /// Energy-audit power channels.
     Audit,
+}
+
+impl Section {
+    /// Every section in listing order (the order of the variants).
+    pub const ALL: [Section; 7] = [
+        Section::GearSets,
+        Section::Friction,
+        Section::Engine,
+        Section::LoadSide,
+        Section::Fixed,
+        Section::Powers,
+        Section::Audit,
+    ];
+
+    /// The section's heading in the listing.
+    pub fn title(self) -> &'static str {
+        match self {
+            Section::GearSets => "Gear sets (eq. (1))",
+            Section::Friction => "Shift elements (booster and LuGre friction)",
+            Section::Engine => "Engine",
+            Section::LoadSide => "Load side (shafts, wheels, vehicle)",
+            Section::Fixed => "Fixed members (torque of the housing)",
+            Section::Powers => "Element powers",
+            Section::Audit => "Energy audit",
+        }
+    }
 }
 
 /// A named intermediate quantity (also a named output).
