@@ -11,6 +11,8 @@
 //!   efficiencies η0 in the directions the statics' power takes;
 //! - [`freewheels`](mod@freewheels): whether each one-way clutch carries torque, overruns
 //!   or would lock in a gear, in drive and in coast;
+//! - [`loops`](mod@loops): the independent loops of a gear's mechanism on the topology
+//!   graph, held against the kinematics' rank;
 //! - [`sizing`](mod@sizing): clutch capacities against the largest static torques;
 //! - [`powerflow`](mod@powerflow): port powers, and the power-flow graph with its splits,
 //!   merges and circulation loops (the paper's Fig. 4).
@@ -24,6 +26,7 @@ pub mod efficiency;
 pub mod freewheels;
 pub mod kinematics;
 mod linalg;
+pub mod loops;
 pub mod powerflow;
 pub mod sizing;
 pub mod statics;
@@ -34,6 +37,7 @@ pub use kinematics::{
     GearKinematics, GearRatio, MAX_COMBINATIONS, constraint_rows, fixed_members, gear_diagnostics,
     kinematics, ratio_table,
 };
+pub use loops::{Mechanism, mechanism, mechanism_loops};
 pub use powerflow::{PortPower, PowerFlow, power_flow, static_port_powers};
 pub use sizing::{ElementSizing, clutch_sizing};
 pub use statics::{Statics, statics, statics_with_mesh_factors};
