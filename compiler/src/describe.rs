@@ -156,7 +156,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
     if let Some(e) = &h.engine {
         input_kinds[e.throttle] = Some(InputKind::Throttle);
     }
-    for (ei, se) in h.shift_elements.iter().enumerate() {
+    for (ei, se) in h.clutches.iter().enumerate() {
         input_kinds[se.command] = Some(InputKind::PressureCommand(ElementId(id(ei))));
     }
     let inputs = eq
@@ -246,7 +246,7 @@ pub fn describe(c: &Compiled) -> OwnedDescription {
     let shift_elements = topo
         .shift_elements
         .iter()
-        .zip(&h.shift_elements)
+        .zip(&h.clutches)
         .filter_map(|(s, sh)| s.hydraulic().map(|hy| (s, hy, sh)))
         .map(|(s, hy, sh)| ShiftElement {
             name: s.name.clone(),

@@ -301,7 +301,7 @@ impl Checker<'_> {
 
 /// A clutch's or brake's input, states, parameters and outputs.
 #[derive(Clone, Copy, Debug)]
-pub struct ShiftHandles {
+pub struct ClutchHandles {
     /// Local of the drag torque, for an element with drag.
     pub drag: Option<usize>,
     /// State of the temperature rise and local of the pack temperature, for
@@ -595,7 +595,7 @@ pub(crate) fn equations(b: &mut Builder, topo: &Topology, pressure_inputs: &[usi
             );
             (rise_i, b.index_of(temp))
         });
-        b.h.shift_elements.push(ShiftHandles {
+        b.h.clutches.push(ClutchHandles {
             drag,
             temperature,
             drag_params,
@@ -628,7 +628,7 @@ pub(crate) fn equations(b: &mut Builder, topo: &Topology, pressure_inputs: &[usi
 /// The clutches' and brakes' terms of the energy audit: the power each
 /// dissipates, −T·ω_slip plus its open drag.
 pub(crate) fn audit_terms(eq: &mut Equations) -> Vec<(AuditChannel, Expr)> {
-    let powers: Vec<usize> = eq.handles.shift_elements.iter().map(|h| h.power).collect();
+    let powers: Vec<usize> = eq.handles.clutches.iter().map(|h| h.power).collect();
     (powers.into_iter())
         .map(|p| (AuditChannel::Clutches, eq.graph.symbol(Symbol::Local(p))))
         .collect()

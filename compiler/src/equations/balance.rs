@@ -87,7 +87,7 @@ pub(super) fn balances_and_powers(
         // loses what its pump takes in and its turbine does not give out.
         let p = match se.actuation {
             Actuation::Hydraulic(_) => {
-                let h = &b.h.shift_elements[hydraulic];
+                let h = &b.h.clutches[hydraulic];
                 let (t, s) = (h.torque, h.slip);
                 let te = b.g.symbol(Symbol::Local(t));
                 let sl = b.g.symbol(Symbol::Local(s));
@@ -118,7 +118,7 @@ pub(super) fn balances_and_powers(
         let pi = b.index_of(pl);
         match se.actuation {
             Actuation::Hydraulic(_) => {
-                b.h.shift_elements[hydraulic].power = pi;
+                b.h.clutches[hydraulic].power = pi;
                 hydraulic += 1;
             }
             Actuation::Freewheel(_) => {

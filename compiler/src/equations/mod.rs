@@ -33,7 +33,7 @@
 //! each kind is in its own module under `elements/`.
 
 use crate::ast::MemberRole;
-pub use crate::elements::clutch::ShiftHandles;
+pub use crate::elements::clutch::ClutchHandles;
 pub use crate::elements::converter::ConverterHandles;
 pub use crate::elements::engine::EngineHandles;
 pub use crate::elements::freewheel::FreewheelHandles;
@@ -234,7 +234,7 @@ pub struct Handles {
     /// Per gear set.
     pub gear_sets: Vec<GearSetHandles>,
     /// Per clutch and brake (the hydraulic shift elements).
-    pub shift_elements: Vec<ShiftHandles>,
+    pub clutches: Vec<ClutchHandles>,
     /// Per freewheel, in topology order.
     pub freewheels: Vec<FreewheelHandles>,
     /// Per torque converter, in topology order.
