@@ -28,6 +28,8 @@ pub mod parse;
 pub mod placeholder;
 pub mod regularise;
 pub mod symbolic;
+#[cfg(test)]
+mod test_models;
 pub mod topology;
 
 pub use codegen::CodegenOptions;

@@ -85,33 +85,12 @@ mod tests {
     use super::*;
     use crate::analysis::constraint_rows;
 
-    const MODELS: [(&str, &str); 5] = [
-        (
-            "nine_speed",
-            include_str!("../../../models/nine_speed.gear"),
-        ),
-        ("simpson", include_str!("../../../models/simpson.gear")),
-        (
-            "lepelletier",
-            include_str!("../../../tests/fixtures/lepelletier.gear"),
-        ),
-        (
-            "simpson_freewheel",
-            include_str!("../../../tests/fixtures/simpson_freewheel.gear"),
-        ),
-        (
-            "ten_speed",
-            include_str!("../../../tests/fixtures/ten_speed.gear"),
-        ),
-    ];
-
-    /// For every gear of every shipped model and fixture, and with nothing
+    /// For every gear of every shipped model and fixture and the rig, and with nothing
     /// engaged: the graph's E − V against the kinds' rows.
     #[test]
     fn the_mechanism_agrees_with_the_constraint_rows() {
-        for (name, src) in MODELS {
-            let model = crate::parse::parse_str(src).unwrap_or_else(|e| panic!("{name}: {e}"));
-            let topo = crate::check::check(&model).unwrap_or_else(|e| panic!("{name}: {e}"));
+        for (name, src) in crate::test_models::ALL {
+            let (_, topo) = crate::test_models::resolve(name, src);
             let gears = (topo.gears.iter())
                 .map(|gear| (gear.name.clone(), gear.elements.clone()))
                 .chain([("none".to_string(), Vec::new())]);
@@ -140,8 +119,7 @@ mod tests {
     /// (b3c4 and c3b4).
     #[test]
     fn nine_speed_gears_by_hand() {
-        let src = include_str!("../../../models/nine_speed.gear");
-        let topo = crate::check::check(&crate::parse::parse_str(src).unwrap()).unwrap();
+        let (_, topo) = crate::test_models::resolve("nine_speed", crate::test_models::ALL[0].1);
         let gear = |name: &str| {
             let gear = topo.gears.iter().find(|g| g.name == name).expect("gear");
             let m = mechanism(&topo, &gear.elements);
