@@ -163,24 +163,29 @@ pub fn pchip_slopes(xs: &[f64], ys: &[f64], slopes: &mut [f64]) {
     slopes[n - 1] = end(h(n - 2), h(n - 3), delta(n - 2), delta(n - 3));
 }
 
-/// The interval i with xs[i] ≤ x < xs[i+1], or `None` outside [xs[0], xs[n-1]].
+/// The interval i with xs[i] ≤ x < xs[i+1] (the last one includes its right
+/// end), or `None` outside [xs[0], xs[n-1]]; xs strictly increasing.
+///
+/// The index is counted, not searched: i = #{k in 1..n−1 : xs[k] ≤ x}, which
+/// for increasing knots is the interval a left-to-right scan stops at. The
+/// count has no data-dependent branch, so a slip speed that crosses knots
+/// from one stage to the next costs no mispredicted branch, and with the
+/// table's length known at the call site (a generated model passes its
+/// `const` arrays) it unrolls. Issue 11: the tables were a tenth of a
+/// Rodas4 step of the nine-speed model.
 #[inline]
 fn interval(xs: &[f64], x: f64) -> Option<usize> {
     let n = xs.len();
     if n < 2 || !(x >= xs[0] && x <= xs[n - 1]) {
         return None;
     }
-    // Tables are short (a handful of points): a linear scan is fastest.
-    let mut i = 0;
-    while i + 2 < n && x >= xs[i + 1] {
-        i += 1;
-    }
-    Some(i)
+    Some(xs[1..n - 1].iter().map(|&k| usize::from(k <= x)).sum())
 }
 
 /// Value of the cubic Hermite interpolant with knots `xs`, values `ys` and
 /// slopes `ms` (see [`pchip_slopes`]) at x. Outside the table the end value
 /// is held constant.
+#[inline(always)]
 pub fn pchip(xs: &[f64], ys: &[f64], ms: &[f64], x: f64) -> f64 {
     match interval(xs, x) {
         Some(i) => {
@@ -201,6 +206,7 @@ pub fn pchip(xs: &[f64], ys: &[f64], ms: &[f64], x: f64) -> f64 {
 }
 
 /// First derivative of [`pchip`] with respect to x (zero outside the table).
+#[inline(always)]
 pub fn pchip_d1(xs: &[f64], ys: &[f64], ms: &[f64], x: f64) -> f64 {
     match interval(xs, x) {
         Some(i) => {
@@ -218,6 +224,7 @@ pub fn pchip_d1(xs: &[f64], ys: &[f64], ms: &[f64], x: f64) -> f64 {
 }
 
 /// Second derivative of [`pchip`] with respect to x (zero outside the table).
+#[inline]
 pub fn pchip_d2(xs: &[f64], ys: &[f64], ms: &[f64], x: f64) -> f64 {
     match interval(xs, x) {
         Some(i) => {
@@ -276,6 +283,27 @@ mod tests {
             assert!((fd1 - pchip_d1(&XS, &YS, &m, x)).abs() < 1e-7, "d1 at {x}");
             assert!((fd2 - pchip_d2(&XS, &YS, &m, x)).abs() < 1e-5, "d2 at {x}");
         }
+    }
+
+    #[test]
+    fn the_counted_interval_is_the_one_a_scan_finds() {
+        // The scan the count replaced: the first i with x < xs[i + 1], the
+        // last interval including its right end.
+        let scan = |x: f64| {
+            let mut i = 0;
+            while i + 2 < XS.len() && x >= XS[i + 1] {
+                i += 1;
+            }
+            i
+        };
+        let grid = (0..=5200).map(|k| k as f64 * 0.1 - 10.0);
+        for x in grid.chain(XS) {
+            let expected = (x >= XS[0] && x <= XS[6]).then(|| scan(x));
+            assert_eq!(interval(&XS, x), expected, "x = {x}");
+        }
+        assert_eq!(interval(&XS, f64::NAN), None);
+        assert_eq!(interval(&XS[..1], 0.0), None);
+        assert_eq!(interval(&XS[..2], 0.5), Some(0));
     }
 
     #[test]
