@@ -1,14 +1,17 @@
-//! The generated nine-speed rhs or Jacobian called 100 000 times at the
-//! launch state (t = 0.5 s), for counting instructions under callgrind
-//! (BENCHMARKS.md, "Operations per evaluation"):
+//! The generated nine-speed rhs or Jacobian, or one Rodas4 step
+//! (`step_fixed`, h = 1e-4 s, as `micro/step_rodas4`), called 100 000 times
+//! at the launch state (t = 0.5 s), for counting instructions under
+//! callgrind (BENCHMARKS.md, "Operations per evaluation"; a count does not
+//! move with the load of a shared machine, a time does):
 //!
 //! ```text
 //! cargo build --release -p orrery-bench --example eval_cost
 //! valgrind --tool=callgrind target/release/examples/eval_cost rhs
+//! valgrind --tool=callgrind target/release/examples/eval_cost step
 //! valgrind --tool=callgrind target/release/examples/eval_cost none
 //! ```
 //!
-//! The argument is `rhs`, `jacobian` or `none` (the setup alone); the
+//! The argument is `rhs`, `jacobian`, `step` or `none` (the setup alone); the
 //! instructions of one call are (total − none) / 100 000.
 
 #[path = "../benches/support/mod.rs"]
@@ -48,9 +51,19 @@ fn main() {
                 sum += black_box(&j)[0][0];
             }
         }
+        "step" => {
+            let mut step = Integrator::new(opts).expect("valid options");
+            for _ in 0..CALLS {
+                let mut xs = black_box(x);
+                let err = step
+                    .step_fixed(&sys, black_box(t), &mut xs, 1e-4)
+                    .expect("a step from the launch state succeeds");
+                sum += black_box(err) + xs[0];
+            }
+        }
         "none" => {}
         other => {
-            eprintln!("eval_cost: expected `rhs`, `jacobian` or `none`, got `{other}`");
+            eprintln!("eval_cost: expected `rhs`, `jacobian`, `step` or `none`, got `{other}`");
             std::process::exit(2);
         }
     }

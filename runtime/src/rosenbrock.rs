@@ -397,8 +397,17 @@ fn next_after(t: f64, mut next: impl FnMut(f64) -> Option<f64>) -> Option<f64> {
     None
 }
 
+/// The first non-finite entry of v. Asked of every stage's f and of the
+/// Jacobian's values, where the answer is nearly always "none": the test
+/// for that is a fold without an early exit, which the optimiser turns
+/// into vector compares (a `position` is a compare and a branch per entry:
+/// issue 11 counted 1 400 instructions of a nine-speed step's checks);
+/// only a failed test looks for the index.
 #[inline]
 fn first_non_finite(v: &[f64]) -> Option<usize> {
+    if v.iter().fold(true, |ok, &x| ok & is_finite(x)) {
+        return None;
+    }
     v.iter().position(|&x| !is_finite(x))
 }
 
@@ -1022,21 +1031,46 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
             dense_factor(self.dim, planned.as_ref(), jac, fac, lu, piv)?;
         }
         self.stats.lu_decomps += 1;
+        let cpl = &mut w.rhs[..n];
         for s in 0..ST {
             // Stage s is built and solved in place in u[s] (no copy of a
             // right-hand side per stage); the earlier stages are `done`.
+            // Its right-hand side is f(t + αₛh, y + Σ aₛⱼuⱼ) + hγₛ·∂f/∂t +
+            // Σ (cₛⱼ/h)·uⱼ, added in rodas.f's order: the coupling sum is
+            // made in `cpl` in the same pass over each uⱼ as the argument
+            // (one read of uⱼ for both sums), and then added to f in one
+            // pass with the ∂f/∂t term (issue 11: the stage vectors were a
+            // fifth of a nine-speed step's instructions).
             let (done, rest) = u.split_at_mut(s * n);
             let rhs = &mut rest[..n];
-            if s == 0 {
-                rhs.copy_from_slice(f0);
-            } else {
+            // Stage 0's right-hand side is f0 + hγ₀·∂f/∂t (the pass below).
+            if s > 0 {
                 tmp.copy_from_slice(y);
+                cpl.fill(0.0);
                 for j in 0..s {
-                    let a = tab.a[s][j];
-                    if a != 0.0 {
-                        for (ti, &uji) in tmp.iter_mut().zip(&done[j * n..j * n + n]) {
-                            *ti += a * uji;
+                    let (a, c) = (tab.a[s][j], tab.c[s][j]);
+                    let uj = &done[j * n..j * n + n];
+                    let hc = c / h;
+                    // A zero coefficient's stage is skipped, not multiplied
+                    // (0·∞ would make a NaN of a finite sum).
+                    match (a != 0.0, c != 0.0) {
+                        (true, true) => {
+                            for ((ti, ci), &uji) in tmp.iter_mut().zip(cpl.iter_mut()).zip(uj) {
+                                *ti += a * uji;
+                                *ci += hc * uji;
+                            }
                         }
+                        (true, false) => {
+                            for (ti, &uji) in tmp.iter_mut().zip(uj) {
+                                *ti += a * uji;
+                            }
+                        }
+                        (false, true) => {
+                            for (ci, &uji) in cpl.iter_mut().zip(uj) {
+                                *ci += hc * uji;
+                            }
+                        }
+                        (false, false) => {}
                     }
                 }
                 sys.rhs(t + tab.alpha[s] * h, tmp, rhs);
@@ -1046,17 +1080,21 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 }
             }
             let hd = h * tab.gamma_sum[s];
-            if hd != 0.0 {
-                for (r, &fti) in rhs.iter_mut().zip(ft) {
-                    *r += hd * fti;
+            match (s == 0, hd != 0.0) {
+                (true, true) => {
+                    for ((r, &f0i), &fti) in rhs.iter_mut().zip(f0).zip(ft) {
+                        *r = f0i + hd * fti;
+                    }
                 }
-            }
-            for j in 0..s {
-                let c = tab.c[s][j];
-                if c != 0.0 {
-                    let hc = c / h;
-                    for (r, &uji) in rhs.iter_mut().zip(&done[j * n..j * n + n]) {
-                        *r += hc * uji;
+                (true, false) => rhs.copy_from_slice(f0),
+                (false, true) => {
+                    for ((r, &fti), &ci) in rhs.iter_mut().zip(ft).zip(cpl.iter()) {
+                        *r = (*r + hd * fti) + ci;
+                    }
+                }
+                (false, false) => {
+                    for (r, &ci) in rhs.iter_mut().zip(cpl.iter()) {
+                        *r += ci;
                     }
                 }
             }
@@ -1079,28 +1117,58 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
                 None => lu_solve(self.dim, lu, piv, rhs),
             }
         }
-        ynew.copy_from_slice(y);
-        tmp.fill(0.0);
-        for j in 0..ST {
-            let (m, e) = (tab.m[j], tab.e[j]);
-            let uj = &u[j * n..j * n + n];
-            for i in 0..n {
-                let uji = uj[i];
+        // y₁ = y + Σ mⱼuⱼ and err = Σ eⱼuⱼ. In a stiffly accurate method
+        // (all three here) m is the last stage's row of a followed by 1, so
+        // y₁ is that stage's argument, still in `tmp`, plus its solution:
+        // the same terms added in the same order, one pass instead of ST
+        // (rodas.f computes it so; `tableaux_are_stiffly_accurate` holds the
+        // tableaux to it). An error estimate that is one stage's solution
+        // (eⱼ = 1 for one j, 0 for the others: Rodas4's and Rodas5P's last)
+        // is read in place. With the tableau a constant both tests fold away.
+        let last = ST - 1;
+        let reuse = ST > 1 && tab.m[last] == 1.0 && (0..last).all(|j| tab.m[j] == tab.a[last][j]);
+        let single =
+            (0..ST).find(|&j| tab.e[j] == 1.0 && (0..ST).all(|k| k == j || tab.e[k] == 0.0));
+        if reuse {
+            let ul = &u[last * n..last * n + n];
+            for ((yi, &ti), &ui) in ynew.iter_mut().zip(tmp.iter()).zip(ul) {
+                *yi = ti + ui;
+            }
+        } else {
+            ynew.copy_from_slice(y);
+            for j in 0..ST {
+                let m = tab.m[j];
                 if m != 0.0 {
-                    ynew[i] += m * uji;
-                }
-                if e != 0.0 {
-                    tmp[i] += e * uji;
+                    for (yi, &uji) in ynew.iter_mut().zip(&u[j * n..j * n + n]) {
+                        *yi += m * uji;
+                    }
                 }
             }
         }
+        let err: &[f64] = match single {
+            Some(j) => &u[j * n..j * n + n],
+            None => {
+                tmp.fill(0.0);
+                for j in 0..ST {
+                    let e = tab.e[j];
+                    if e != 0.0 {
+                        for (ti, &uji) in tmp.iter_mut().zip(&u[j * n..j * n + n]) {
+                            *ti += e * uji;
+                        }
+                    }
+                }
+                tmp
+            }
+        };
+        let ynew = &ynew[..n];
+        if first_non_finite(ynew).is_some() || first_non_finite(err).is_some() {
+            let i = (0..n).find(|&i| !is_finite(ynew[i]) || !is_finite(err[i]));
+            return Err(Fail::NonFinite(i.unwrap_or(0), Quantity::State));
+        }
         let mut sum = 0.0;
         for i in 0..n {
-            if !is_finite(ynew[i]) || !is_finite(tmp[i]) {
-                return Err(Fail::NonFinite(i, Quantity::State));
-            }
             let sk = atol[i] + rtol[i] * max(abs(y[i]), abs(ynew[i]));
-            let q = tmp[i] / sk;
+            let q = err[i] / sk;
             sum += q * q;
         }
         Ok(sqrt(sum / n.max(1) as f64))

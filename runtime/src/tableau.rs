@@ -484,4 +484,15 @@ mod tests {
         check(&RODAS5P);
         check(&ROS34PW2);
     }
+
+    #[test]
+    fn the_rodas_error_estimates_are_their_last_stage() {
+        // The integrator reads such an estimate in place (`attempt`).
+        fn last_only<const S: usize>(t: &Tableau<S>) -> bool {
+            t.e[S - 1] == 1.0 && t.e[..S - 1].iter().all(|&e| e == 0.0)
+        }
+        assert!(last_only(&RODAS4));
+        assert!(last_only(&RODAS5P));
+        assert!(!last_only(&ROS34PW2));
+    }
 }
