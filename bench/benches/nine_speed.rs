@@ -3,7 +3,9 @@
 //! step, and a whole 3 s take-off launch at rtol 1e-6; the baselines (the
 //! same integrator with a finite-difference Jacobian, diffsol's BDF and
 //! SDIRK solvers on the same generated rhs/jacobian), accuracy against a
-//! Rodas5P reference at rtol 1e-10, and where a step's time goes.
+//! Rodas5P reference at rtol 1e-10, and where a step's time goes; then
+//! issue 11's scale table over every generated model (`support/scale.rs`,
+//! also alone as `cargo bench-scale`).
 //!
 //! `cargo bench -p orrery-bench --features bench --bench nine_speed`
 //! (`cargo bench-nine`) measures with criterion, then prints the summary
@@ -16,6 +18,8 @@
 mod diffsol_model;
 #[path = "support/medians.rs"]
 mod medians;
+#[path = "support/scale.rs"]
+mod scale;
 mod support;
 
 use medians::{criterion_home, median_ns};
@@ -1214,9 +1218,13 @@ fn main() {
     primitives(&mut c, &fx);
     launches(&mut c);
     simulators(&mut c);
+    // Issue 11's scale table (rhs, Jacobian, LU, step and code generation
+    // against N over every generated model), the same as `cargo bench-scale`.
+    let scale_rows = scale::rows(&mut c);
     c.final_summary();
     if benchmarking {
         report(&fx, since);
         report_simulators(since);
+        scale::report(&scale_rows, since);
     }
 }

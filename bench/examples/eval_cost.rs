@@ -1,4 +1,4 @@
-//! The generated nine-speed rhs or Jacobian, or one Rodas4 step
+//! The generated nine-speed rhs or Jacobian, or one Rodas4 or Rodas5P step
 //! (`step_fixed`, h = 1e-4 s, as `micro/step_rodas4`), called 100 000 times
 //! at the launch state (t = 0.5 s), for counting instructions under
 //! callgrind (BENCHMARKS.md, "Operations per evaluation"; a count does not
@@ -11,7 +11,7 @@
 //! valgrind --tool=callgrind target/release/examples/eval_cost none
 //! ```
 //!
-//! The argument is `rhs`, `jacobian`, `step` or `none` (the setup alone); the
+//! The argument is `rhs`, `jacobian`, `step` (Rodas4), `step_rodas5p` or `none` (the setup alone); the
 //! instructions of one call are (total − none) / 100 000.
 
 #[path = "../benches/support/mod.rs"]
@@ -51,8 +51,14 @@ fn main() {
                 sum += black_box(&j)[0][0];
             }
         }
-        "step" => {
-            let mut step = Integrator::new(opts).expect("valid options");
+        "step" | "step_rodas5p" => {
+            let method = if what == "step" {
+                Method::Rodas4
+            } else {
+                Method::Rodas5P
+            };
+            let mut step =
+                Integrator::new(Options::new(method).with_tol(1e-6, 1e-6)).expect("valid options");
             for _ in 0..CALLS {
                 let mut xs = black_box(x);
                 let err = step
@@ -63,7 +69,9 @@ fn main() {
         }
         "none" => {}
         other => {
-            eprintln!("eval_cost: expected `rhs`, `jacobian`, `step` or `none`, got `{other}`");
+            eprintln!(
+                "eval_cost: expected `rhs`, `jacobian`, `step`, `step_rodas5p` or `none`, got `{other}`"
+            );
             std::process::exit(2);
         }
     }
