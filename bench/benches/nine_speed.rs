@@ -559,8 +559,11 @@ fn launches(c: &mut Criterion) {
     g.warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(1))
         .sample_size(10);
-    for solver in sweep_solvers() {
-        for tol in SWEEP {
+    // Tolerance by tolerance, every solver in turn: the runs a ratio compares
+    // are measured minutes closer together than solver by solver, so a
+    // change of a shared machine's load skews fewer of them.
+    for tol in SWEEP {
+        for solver in sweep_solvers() {
             if tol == RTOL {
                 continue; // measured in the "launch" group
             }

@@ -1125,7 +1125,7 @@ impl<D: Dim, W: Storage> Core<'_, D, W> {
         // tableaux to it). An error estimate that is one stage's solution
         // (eⱼ = 1 for one j, 0 for the others: Rodas4's and Rodas5P's last)
         // is read in place. With the tableau a constant both tests fold away.
-        let last = ST - 1;
+        let last = ST.saturating_sub(1);
         let reuse = ST > 1 && tab.m[last] == 1.0 && (0..last).all(|j| tab.m[j] == tab.a[last][j]);
         let single =
             (0..ST).find(|&j| tab.e[j] == 1.0 && (0..ST).all(|k| k == j || tab.e[k] == 0.0));
