@@ -481,13 +481,7 @@ fn micro(c: &mut Criterion, fx: &Fixture) {
     ] {
         let mut integ =
             Integrator::new(Options::new(method).with_tol(RTOL, RTOL)).expect("valid options");
-        g.bench_function(id, |b| {
-            b.iter(|| {
-                let mut xs = black_box(x);
-                let err = integ.step_fixed(&sys, black_box(t), &mut xs, H_STEP);
-                black_box((xs, err))
-            })
-        });
+        scale::bench_step(&mut g, id, &mut integ, &sys, t, x, H_STEP);
     }
     g.finish();
 }

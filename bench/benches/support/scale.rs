@@ -22,7 +22,8 @@ use std::time::{Duration, SystemTime};
 
 use crate::medians::median_ns;
 use crate::support;
-use criterion::Criterion;
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion};
 use orrery::runtime::model::Description;
 use orrery::runtime::sparse;
 use orrery::runtime::{Integrator, LuPlan, Method, Options, System};
@@ -164,14 +165,29 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
     g.warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
     let mut integ = Integrator::new(Options::new(Method::Rodas4)).expect("valid options");
+    bench_step(&mut g, id, &mut integ, &sys, t, x, H_STEP);
+    g.finish();
+}
+
+/// Registers one fixed step of size h from (t, x) (`Integrator::step_fixed`,
+/// the state restored for every iteration): the step benchmark of this table
+/// and of `cargo bench-nine`'s `micro` group.
+pub fn bench_step<S: System<N>, const N: usize>(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    id: &str,
+    integ: &mut Integrator<N>,
+    sys: &S,
+    t: f64,
+    x: [f64; N],
+    h: f64,
+) {
     g.bench_function(id, |b| {
         b.iter(|| {
             let mut xs = black_box(x);
-            let err = integ.step_fixed(&sys, black_box(t), &mut xs, H_STEP);
+            let err = integ.step_fixed(sys, black_box(t), &mut xs, h);
             black_box((xs, err))
         })
     });
-    g.finish();
 }
 
 /// Registers the code generation of one model (as the root build script
