@@ -14,8 +14,9 @@
 //! ([`crate::describe`]), with `String` text.
 //!
 //! Evaluation does not allocate: each tape has its register file (constants
-//! and parameters in place) in a `RefCell`, so the trait's `&self` methods
-//! copy x, u, du/dt and t in and run. The model is therefore `Send` but not
+//! and parameters in place, and the values of the parameters alone — the
+//! tape's prelude, recomputed by `set_param`) in a `RefCell`, so the
+//! trait's `&self` methods copy x, u, du/dt and t in and run the rest. The model is therefore `Send` but not
 //! `Sync`; clone it for each thread.
 
 use crate::Compiled;
@@ -37,15 +38,21 @@ impl Function {
         let mut registers = tape.registers();
         let l = tape.layout();
         registers[l.param(0)..l.param(params.len())].copy_from_slice(params);
+        tape.run_prelude(&mut registers);
         Function {
             tape,
             registers: RefCell::new(registers),
         }
     }
 
+    /// Sets parameter `i` and recomputes what depends on the parameters
+    /// alone (the tape's prelude: reciprocals, `k + 1`, …), which the
+    /// register file keeps across calls.
     fn set_param(&mut self, i: usize, value: f64) {
         let r = self.tape.layout().param(i);
-        self.registers.get_mut()[r] = value;
+        let registers = self.registers.get_mut();
+        registers[r] = value;
+        self.tape.run_prelude(registers);
     }
 
     /// Runs the tape at (t, x, u, du) and hands the registers to `read`.
@@ -67,7 +74,7 @@ impl Function {
         r[l.input(0)..l.input(m)].copy_from_slice(u);
         r[l.input(m)..l.input(2 * m)].copy_from_slice(du);
         r[l.time()] = t;
-        self.tape.run(&mut r);
+        self.tape.run_varying(&mut r);
         read(&self.tape, &r)
     }
 }

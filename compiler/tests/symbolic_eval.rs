@@ -272,3 +272,49 @@ fn a_reciprocal_of_a_parameter_follows_the_parameter_register() {
         assert_eq!(got[1].to_bits(), (5.0 * (1.0 / jv)).to_bits(), "J = {jv}");
     }
 }
+
+/// The tape's prelude is what reads parameters only: run once, then only
+/// the rest at each point, the results are those of the whole tape run at
+/// each point, bit for bit; and the prelude holds the parameter-only work
+/// (here `1/(c + 1)`, `c + 1`, `1/d`), not the state-dependent work.
+#[test]
+fn the_prelude_holds_the_parameter_only_work() {
+    let mut g = ExprGraph::new();
+    let x = g.symbol(Symbol::State(0));
+    let c = g.symbol(Symbol::Param(0));
+    let d = g.symbol(Symbol::Param(1));
+    let one = g.constant(1.0);
+    let c1 = g.add(c, one);
+    let a = g.div(x, c1);
+    let b = g.div(x, d);
+    let e = g.mul(b, c);
+    let roots = [a, e, g.add(a, e)];
+    let tape = g.tape(&roots);
+    // c + 1, 1/(c + 1), 1/d.
+    assert_eq!(tape.prelude_len(), 3, "{tape:?}");
+    assert!(tape.len() > tape.prelude_len());
+    let l = tape.layout();
+    let mut kept = tape.registers();
+    kept[l.param(0)] = 2.5;
+    kept[l.param(1)] = 0.3;
+    tape.run_prelude(&mut kept);
+    for k in 0..20 {
+        let xv = -3.0 + 0.31 * k as f64;
+        let mut whole = tape.registers();
+        whole[l.param(0)] = 2.5;
+        whole[l.param(1)] = 0.3;
+        whole[l.state(0)] = xv;
+        tape.run(&mut whole);
+        kept[l.state(0)] = xv;
+        tape.run_varying(&mut kept);
+        for i in 0..roots.len() {
+            let r = tape.root_register(i);
+            assert_eq!(
+                kept[r].to_bits(),
+                whole[r].to_bits(),
+                "root {i} at x = {xv}"
+            );
+        }
+        assert_eq!(whole[tape.root_register(0)], xv * (1.0 / 3.5));
+    }
+}

@@ -130,11 +130,56 @@ enum Op {
     Table(u32, u32, u32, u8),
 }
 
+impl Op {
+    /// The register written.
+    fn dest(self) -> u32 {
+        match self {
+            Op::Copy(d, _)
+            | Op::Add(d, ..)
+            | Op::Sub(d, ..)
+            | Op::Mul(d, ..)
+            | Op::Div(d, ..)
+            | Op::MulAdd(d, ..)
+            | Op::Sq(d, _)
+            | Op::Neg(d, _)
+            | Op::Powi(d, ..)
+            | Op::Min(d, ..)
+            | Op::Max(d, ..)
+            | Op::Func(d, ..)
+            | Op::Table(d, ..) => d,
+        }
+    }
+
+    /// Whether every register read satisfies `known`.
+    fn reads_only(self, known: impl Fn(u32) -> bool) -> bool {
+        match self {
+            Op::Copy(_, a) | Op::Sq(_, a) | Op::Neg(_, a) | Op::Powi(_, a, _) => known(a),
+            Op::Func(_, a, _) | Op::Table(_, a, ..) => known(a),
+            Op::Add(_, a, b)
+            | Op::Sub(_, a, b)
+            | Op::Mul(_, a, b)
+            | Op::Div(_, a, b)
+            | Op::Min(_, a, b)
+            | Op::Max(_, a, b) => known(a) && known(b),
+            Op::MulAdd(_, a, b, c) => known(a) && known(b) && known(c),
+        }
+    }
+}
+
 /// A compiled evaluation order for a set of roots: every reachable node once,
 /// operands before their users. Build it once with [`ExprGraph::tape`] (or
 /// [`ExprGraph::tape_in`]) and evaluate it at many points.
+///
+/// The instructions come in two parts: the *prelude*, every instruction
+/// that reads only parameters, constants and earlier prelude results (the
+/// reciprocals of parameters, `k + 1`, …), and the rest. A caller that
+/// keeps a register file across calls runs the prelude when the
+/// parameters change ([`Tape::run_prelude`]) and the rest at each point
+/// ([`Tape::run_varying`]); [`Tape::run`] does both. Every register is
+/// written by one instruction, so the split changes no value.
 #[derive(Clone, Debug)]
 pub struct Tape {
+    prelude: Vec<Op>,
     ops: Vec<Op>,
     roots: Vec<u32>,
     tables: Vec<Table>,
@@ -146,12 +191,17 @@ pub struct Tape {
 impl Tape {
     /// Number of instructions.
     pub fn len(&self) -> usize {
-        self.ops.len()
+        self.prelude.len() + self.ops.len()
+    }
+
+    /// Number of instructions in the prelude (parameters only).
+    pub fn prelude_len(&self) -> usize {
+        self.prelude.len()
     }
 
     /// Whether the tape evaluates nothing.
     pub fn is_empty(&self) -> bool {
-        self.ops.is_empty()
+        self.prelude.is_empty() && self.ops.is_empty()
     }
 
     /// Number of roots (length of the output).
@@ -187,8 +237,35 @@ impl Tape {
     ///
     /// If `r` is shorter than the tape's register file.
     pub fn run(&self, r: &mut [f64]) {
+        self.run_prelude(r);
+        self.run_varying(r);
+    }
+
+    /// Executes the prelude: the instructions that read parameters and
+    /// constants only. Once per parameter change is enough.
+    ///
+    /// # Panics
+    ///
+    /// If `r` is shorter than the tape's register file.
+    pub fn run_prelude(&self, r: &mut [f64]) {
         assert!(r.len() >= self.registers, "register file too short");
-        for op in &self.ops {
+        self.exec(&self.prelude, r);
+    }
+
+    /// Executes every instruction but the prelude, on a register file whose
+    /// prelude registers hold [`Tape::run_prelude`]'s results for the
+    /// parameters it holds now.
+    ///
+    /// # Panics
+    ///
+    /// If `r` is shorter than the tape's register file.
+    pub fn run_varying(&self, r: &mut [f64]) {
+        assert!(r.len() >= self.registers, "register file too short");
+        self.exec(&self.ops, r);
+    }
+
+    fn exec(&self, ops: &[Op], r: &mut [f64]) {
+        for op in ops {
             match *op {
                 Op::Copy(d, a) => r[d as usize] = r[a as usize],
                 Op::Add(d, a, b) => r[d as usize] = r[a as usize] + r[b as usize],
@@ -320,9 +397,26 @@ impl ExprGraph {
         for &e in &order {
             b.node(e);
         }
+        // The prelude: instructions reading parameters, constants and
+        // earlier prelude results only (each register is written once).
+        let mut fixed = vec![false; b.next as usize];
+        for &(r, _) in &b.const_list {
+            fixed[r as usize] = true;
+        }
+        for i in 0..layout.params {
+            fixed[layout.param(i)] = true;
+        }
+        let (prelude, ops): (Vec<Op>, Vec<Op>) = b.ops.iter().partition(|op| {
+            let f = op.reads_only(|r| fixed[r as usize]);
+            if f {
+                fixed[op.dest() as usize] = true;
+            }
+            f
+        });
         Tape {
             roots: roots.iter().map(|r| b.r(*r)).collect(),
-            ops: b.ops,
+            prelude,
+            ops,
             tables: b.tables,
             layout,
             consts: b.const_list,
