@@ -637,3 +637,81 @@ fn interpreted_jacobian_rows_are_the_jacobians_rows_bit_for_bit() {
     let mut row = vec![0.0; d.n()];
     assert!(!g.jacobian_row(0.0, &x, &u, &du, 0, &mut row));
 }
+
+/// Every parameter moved at random (×0.8…1.25), through each way the
+/// generated model offers — `Model::set_param`, the `params_mut()` guard,
+/// `set_params`, `with_params`, and a guard leaked with `mem::forget` —
+/// reaches every function: each agrees with the interpreted model at the
+/// same values, which computes its reciprocals at every call. The
+/// generated model holds its reciprocals of parameters across calls
+/// (issue 11), so a path that left them stale would fail here.
+macro_rules! parameter_paths {
+    ($test:ident, $module:ident, $model:ident, $source:expr) => {
+        #[test]
+        fn $test() {
+            use $module::{M, Params, $model};
+            let compiled = compile_str($source).expect("the shipped model compiles");
+            let mut interpreted = compiled.model();
+            let mut rng = Rng::new(0x9A7A_3E7E);
+            let d = interpreted.description();
+            let values: Vec<(ParamId, f64)> = (0..d.params.len())
+                .map(|i| {
+                    (
+                        ParamId(i as u32),
+                        d.params[i].default * rng.uniform(0.8, 1.25),
+                    )
+                })
+                .collect();
+            for &(p, v) in &values {
+                interpreted.set_param(p, v);
+            }
+            let mut params = Params::default();
+            for &(p, v) in &values {
+                params.set(p, v);
+            }
+            let mut by_trait = $model::new([0.0; M]);
+            for &(p, v) in &values {
+                by_trait.set_param(p, v);
+            }
+            let mut by_guard = $model::new([0.0; M]);
+            {
+                let mut guard = by_guard.params_mut();
+                for &(p, v) in &values {
+                    guard.set(p, v);
+                }
+            }
+            let mut by_set = $model::new([0.0; M]);
+            by_set.set_params(params);
+            let by_constructor = $model::with_params(params, [0.0; M]);
+            let mut leaked = $model::new([0.0; M]);
+            let mut guard = leaked.params_mut();
+            *guard = params;
+            std::mem::forget(guard);
+            let untouched = $model::new([0.0; M]);
+            assert_ne!(untouched.params(), &params, "the parameters moved");
+            for (path, m) in [
+                ("set_param", &by_trait),
+                ("params_mut", &by_guard),
+                ("set_params", &by_set),
+                ("with_params", &by_constructor),
+                ("a leaked guard", &leaked),
+            ] {
+                assert_eq!(m.params(), &params, "{path}");
+                assert_same_functions(m, &interpreted);
+            }
+        }
+    };
+}
+
+parameter_paths!(
+    nine_speed_parameters_reach_every_function,
+    nine_speed,
+    NineSpeed,
+    orrery::models::NINE_SPEED_SOURCE
+);
+parameter_paths!(
+    simpson_parameters_reach_every_function,
+    simpson,
+    Simpson,
+    orrery::models::SIMPSON_SOURCE
+);

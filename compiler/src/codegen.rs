@@ -9,12 +9,23 @@
 //! listing, the named outputs, the `DESCRIPTION` static, and the model
 //! struct generic over its input signals. Each function (rhs, Jacobian,
 //! ∂f/∂t, outputs) has one body, a private `fn` over
-//! `(params, t, x, u, du)`, that both trait implementations call.
+//! `(params, rc, t, x, u, du)`, that both trait implementations call.
+//!
+//! `rc` is the model's `Reciprocals`: every reciprocal of parameters the
+//! bodies use (`1/J`, `1/(k + 1)`), computed from the parameters when they
+//! change, not at every call (issue 11, item 2). That is why the model's
+//! parameters are a private field behind `params()`, `set_params`,
+//! `params_mut()` (a guard that recomputes on drop) and `Model::set_param`:
+//! a public field assigned directly would leave `rc` stale. A leaked guard
+//! cannot either: the model holds no `rc` while a guard is out, and a call
+//! without one computes it for that call.
 
 use crate::Compiled;
 use crate::describe::OwnedDescription;
 use crate::equations::Equations;
-use crate::symbolic::{Assignment, ExprGraph, Naming, Symbol, TableId, emit_block, emit_locals};
+use crate::symbolic::{
+    Assignment, ExprGraph, Naming, ReciprocalCache, Symbol, TableId, emit_locals_cached,
+};
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::BTreeSet;
@@ -258,12 +269,14 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             value: e,
         })
         .collect();
-    let rhs_body = emit_locals(g, &rhs_locals, &rhs_assign, &naming);
+    // Reciprocals of parameters, shared by every body (see the module docs).
+    let mut cache = ReciprocalCache::new(quote!(rc));
+    let rhs_body = emit_locals_cached(g, &rhs_locals, &rhs_assign, &naming, &mut cache);
 
     // Outputs: every local.
     let all_locals: Vec<(Ident, crate::symbolic::Expr)> =
         eq.locals.iter().map(|l| (ident(&l.name), l.expr)).collect();
-    let out_body = emit_locals(g, &all_locals, &[], &naming);
+    let out_body = emit_locals_cached(g, &all_locals, &[], &naming, &mut cache);
 
     // The sparse LU plan over the Jacobian pattern; its entries are the
     // pattern in row-major order, which is the order the expanded system
@@ -292,7 +305,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             }
         })
         .collect();
-    let jac_body = emit_block(g, &jac_assign, &naming);
+    let jac_body = emit_locals_cached(g, &[], &jac_assign, &naming, &mut cache);
     let nnz = lit(ex.jacobian.len());
     let pattern = ex.jacobian.iter().map(|&(i, j, _)| {
         let (i, j) = (lit(i), lit(j));
@@ -314,7 +327,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             value: e,
         })
         .collect();
-    let ft_body = emit_block(g, &ft_assign, &naming);
+    let ft_body = emit_locals_cached(g, &[], &ft_assign, &naming, &mut cache);
 
     // rhs, Jacobian values and ∂f/∂t together, CSE over all their roots
     // (a step needs all three at one point).
@@ -324,7 +337,23 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
         .chain(&ft_assign)
         .cloned()
         .collect();
-    let fused_body = emit_locals(g, &rhs_locals, &fused_assign, &naming);
+    let fused_body = emit_locals_cached(g, &rhs_locals, &fused_assign, &naming, &mut cache);
+
+    // The cache's struct, now that every body has registered its fields.
+    let name_of = |s: Symbol| match s {
+        Symbol::Param(i) => eq.params[i].name.clone(),
+        s => naming.symbol(s).to_string(),
+    };
+    let (rc_idents, rc_fields): (Vec<Ident>, Vec<TokenStream>) = cache
+        .fields(g, &name_of)
+        .into_iter()
+        .map(|(field, value)| {
+            let doc = format!(" {value}.");
+            let tokens = quote!(#[doc = #doc] #field: f64,);
+            (field, tokens)
+        })
+        .unzip();
+    let rc_defs = cache.definitions(g, &naming);
 
     let listing_doc = " The equation listing: system (2) and the element equations, as derived.";
 
@@ -404,6 +433,51 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                 }
             }
 
+            /// Every reciprocal of parameters the model's functions use, one
+            /// field each, computed by [`Reciprocals::of`] when the parameters
+            /// change (the functions then divide by no parameter).
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            struct Reciprocals {
+                #(#rc_fields)*
+            }
+
+            impl Reciprocals {
+                /// The reciprocals at `params`: each the same `1.0 / …` the
+                /// functions would compute in place, so the same bits.
+                fn of(params: &Params) -> Self {
+                    #rc_defs
+                    Reciprocals { #(#rc_idents),* }
+                }
+            }
+
+            /// [`Params`] borrowed for change from the model (its
+            /// `params_mut`); the model's reciprocals are recomputed when
+            /// it is dropped.
+            #[derive(Debug)]
+            pub struct ParamsMut<'a> {
+                params: &'a mut Params,
+                rc: &'a mut Option<Reciprocals>,
+            }
+
+            impl ::core::ops::Deref for ParamsMut<'_> {
+                type Target = Params;
+                fn deref(&self) -> &Params {
+                    self.params
+                }
+            }
+
+            impl ::core::ops::DerefMut for ParamsMut<'_> {
+                fn deref_mut(&mut self) -> &mut Params {
+                    self.params
+                }
+            }
+
+            impl Drop for ParamsMut<'_> {
+                fn drop(&mut self) {
+                    *self.rc = Some(Reciprocals::of(self.params));
+                }
+            }
+
             /// The model's layout: every state, input, output and parameter
             /// with its kind, and each member, gear set, shift element,
             /// load and audit quadrature by typed handle.
@@ -426,8 +500,11 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             #model_docs
             #[derive(Clone, Debug)]
             pub struct #model<U> {
-                /// Parameter values.
-                pub params: Params,
+                /// Parameter values: private, so that `rc` follows them.
+                params: Params,
+                /// `Reciprocals::of(&params)`; `None` while a [`ParamsMut`]
+                /// is out (or was leaked).
+                rc: Option<Reciprocals>,
                 /// Input signals u(t).
                 pub inputs: U,
             }
@@ -435,7 +512,42 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             impl<U> #model<U> {
                 /// The model with the declaration's parameters.
                 pub fn new(inputs: U) -> Self {
-                    #model { params: Params::default(), inputs }
+                    Self::with_params(Params::default(), inputs)
+                }
+
+                /// The model with parameters `params`.
+                pub fn with_params(params: Params, inputs: U) -> Self {
+                    #model { rc: Some(Reciprocals::of(&params)), params, inputs }
+                }
+
+                /// The parameter values.
+                pub fn params(&self) -> &Params {
+                    &self.params
+                }
+
+                /// Replaces every parameter value.
+                pub fn set_params(&mut self, params: Params) {
+                    self.rc = Some(Reciprocals::of(&params));
+                    self.params = params;
+                }
+
+                /// The parameters to change in place
+                /// (`model.params_mut().J_inp = 0.06;`); the model's
+                /// reciprocals are recomputed when the guard is dropped.
+                pub fn params_mut(&mut self) -> ParamsMut<'_> {
+                    self.rc = None;
+                    ParamsMut { params: &mut self.params, rc: &mut self.rc }
+                }
+
+                /// `f` of the parameters and their reciprocals: the cached
+                /// ones, or (after a leaked [`ParamsMut`]) computed for this
+                /// call, never stale ones.
+                #[inline(always)]
+                fn with_rc<R>(&self, f: impl FnOnce(&Params, &Reciprocals) -> R) -> R {
+                    match &self.rc {
+                        Some(rc) => f(&self.params, rc),
+                        None => f(&self.params, &Reciprocals::of(&self.params)),
+                    }
                 }
             }
 
@@ -443,7 +555,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                 /// Every named output at (t, x).
                 pub fn outputs(&self, t: f64, x: &[f64; N]) -> Outputs {
                     let (u, du) = self.signals(t);
-                    outputs_at(&self.params, t, x, &u, &du)
+                    self.with_rc(|p, rc| outputs_at(p, rc, t, x, &u, &du))
                 }
 
                 /// u(t) and du/dt from the input signals.
@@ -458,12 +570,12 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             impl<U: InputSignals<M>> System<N> for #model<U> {
                 fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
                     let (u, du) = self.signals(t);
-                    rhs_at(&self.params, t, x, &u, &du, dx);
+                    self.with_rc(|p, rc| rhs_at(p, rc, t, x, &u, &du, dx));
                 }
 
                 fn jacobian(&self, t: f64, x: &[f64; N], jac: &mut [[f64; N]; N]) {
                     let (u, du) = self.signals(t);
-                    jacobian_at(&self.params, t, x, &u, &du, array_mut(jac.as_flattened_mut()));
+                    self.with_rc(|p, rc| jacobian_at(p, rc, t, x, &u, &du, array_mut(jac.as_flattened_mut())));
                 }
 
                 fn jacobian_values(&self, t: f64, x: &[f64; N], values: &mut [f64]) -> bool {
@@ -471,13 +583,13 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                         return false;
                     };
                     let (u, du) = self.signals(t);
-                    jacobian_values_at(&self.params, t, x, &u, &du, values);
+                    self.with_rc(|p, rc| jacobian_values_at(p, rc, t, x, &u, &du, values));
                     true
                 }
 
                 fn dfdt(&self, t: f64, x: &[f64; N], ft: &mut [f64; N]) {
                     let (u, du) = self.signals(t);
-                    dfdt_at(&self.params, t, x, &u, &du, ft);
+                    self.with_rc(|p, rc| dfdt_at(p, rc, t, x, &u, &du, ft));
                 }
 
                 fn rhs_jacobian_dfdt(
@@ -492,7 +604,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                         return false;
                     };
                     let (u, du) = self.signals(t);
-                    rhs_jacobian_dfdt_at(&self.params, t, x, &u, &du, dx, values, ft);
+                    self.with_rc(|p, rc| rhs_jacobian_dfdt_at(p, rc, t, x, &u, &du, dx, values, ft));
                     true
                 }
 
@@ -521,24 +633,24 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                 }
 
                 fn set_param(&mut self, p: model::ParamId, value: f64) {
-                    self.params.set(p, value);
+                    self.params_mut().set(p, value);
                 }
 
                 fn rhs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], dx: &mut [f64]) {
-                    rhs_at(&self.params, t, array(x), array(u), array(du), array_mut(dx));
+                    self.with_rc(|p, rc| rhs_at(p, rc, t, array(x), array(u), array(du), array_mut(dx)));
                 }
 
                 fn jacobian(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], jac: &mut [f64]) {
-                    jacobian_at(&self.params, t, array(x), array(u), array(du), array_mut(jac));
+                    self.with_rc(|p, rc| jacobian_at(p, rc, t, array(x), array(u), array(du), array_mut(jac)));
                 }
 
                 fn jacobian_values(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], values: &mut [f64]) -> bool {
-                    jacobian_values_at(&self.params, t, array(x), array(u), array(du), array_mut(values));
+                    self.with_rc(|p, rc| jacobian_values_at(p, rc, t, array(x), array(u), array(du), array_mut(values)));
                     true
                 }
 
                 fn dfdt(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], ft: &mut [f64]) {
-                    dfdt_at(&self.params, t, array(x), array(u), array(du), array_mut(ft));
+                    self.with_rc(|p, rc| dfdt_at(p, rc, t, array(x), array(u), array(du), array_mut(ft)));
                 }
 
                 fn rhs_jacobian_dfdt(
@@ -551,15 +663,15 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
                     values: &mut [f64],
                     ft: &mut [f64],
                 ) -> bool {
-                    rhs_jacobian_dfdt_at(
-                        &self.params, t, array(x), array(u), array(du),
+                    self.with_rc(|p, rc| rhs_jacobian_dfdt_at(
+                        p, rc, t, array(x), array(u), array(du),
                         array_mut(dx), array_mut(values), array_mut(ft),
-                    );
+                    ));
                     true
                 }
 
                 fn outputs(&self, t: f64, x: &[f64], u: &[f64], du: &[f64], out: &mut [f64]) {
-                    *array_mut(out) = outputs_at(&self.params, t, array(x), array(u), array(du)).to_array();
+                    *array_mut(out) = self.with_rc(|p, rc| outputs_at(p, rc, t, array(x), array(u), array(du))).to_array();
                 }
 
                 fn lu_plan(&self) -> Option<#rt::LuPlan<'static>> {
@@ -593,16 +705,16 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             }
 
             /// ẋ = f(t, x, u): the right-hand side of both trait implementations.
-            fn rhs_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], dx: &mut [f64; N]) {
+            fn rhs_at(params: &Params, rc: &Reciprocals, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], dx: &mut [f64; N]) {
                 #bindings
                 #rhs_body
             }
 
             /// ∂f/∂x, row-major N·N: every entry is written (the values of
             /// [`jacobian_values_at`] at [`JACOBIAN_PATTERN`], zeros elsewhere).
-            fn jacobian_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], jac: &mut [f64; N * N]) {
+            fn jacobian_at(params: &Params, rc: &Reciprocals, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], jac: &mut [f64; N * N]) {
                 let mut values = [0.0; JACOBIAN_NNZ];
-                jacobian_values_at(params, t, x, u, du, &mut values);
+                jacobian_values_at(params, rc, t, x, u, du, &mut values);
                 *jac = [0.0; N * N];
                 for (&(i, j), &v) in JACOBIAN_PATTERN.iter().zip(&values) {
                     jac[i * N + j] = v;
@@ -611,13 +723,13 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
 
             /// ∂f/∂x's structural non-zeros in [`JACOBIAN_PATTERN`] order
             /// (= `LU_PLAN`'s entries): what the sparse LU reads.
-            fn jacobian_values_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], jac: &mut [f64; JACOBIAN_NNZ]) {
+            fn jacobian_values_at(params: &Params, rc: &Reciprocals, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], jac: &mut [f64; JACOBIAN_NNZ]) {
                 #bindings
                 #jac_body
             }
 
             /// ∂f/∂t = Σ_k ∂f/∂u_k · du_k/dt.
-            fn dfdt_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], ft: &mut [f64; N]) {
+            fn dfdt_at(params: &Params, rc: &Reciprocals, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M], ft: &mut [f64; N]) {
                 #bindings
                 *ft = [0.0; N];
                 #ft_body
@@ -627,6 +739,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             /// each common subexpression computed once: bit for bit the three.
             fn rhs_jacobian_dfdt_at(
                 params: &Params,
+                rc: &Reciprocals,
                 t: f64,
                 x: &[f64; N],
                 u: &[f64; M],
@@ -641,7 +754,7 @@ pub fn generate(c: &Compiled, opts: &CodegenOptions) -> TokenStream {
             }
 
             /// Every named output at (t, x, u).
-            fn outputs_at(params: &Params, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M]) -> Outputs {
+            fn outputs_at(params: &Params, rc: &Reciprocals, t: f64, x: &[f64; N], u: &[f64; M], du: &[f64; M]) -> Outputs {
                 #bindings
                 #out_body
                 Outputs { #(#output_inits),* }
@@ -1204,5 +1317,186 @@ fn lu_compiled_tokens(rt: &TokenStream, plan: &orrery_runtime::sparse::OwnedLuPl
             Some(worst)
         }
         #rt::sparse::Compiled { factor, solve, backward_error }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proc_macro2::{Delimiter, TokenTree};
+    use std::collections::HashSet;
+
+    /// Whether every identifier in `tokens` (field names and path segments
+    /// aside) is `params`, `rc` or a name in `param_only`: a value of the
+    /// parameters alone. `false` for tokens without identifiers.
+    fn reads_params_only(tokens: &[TokenTree], param_only: &HashSet<String>) -> bool {
+        let mut any = false;
+        let mut ok = true;
+        let mut prev_joins = false;
+        for (i, tt) in tokens.iter().enumerate() {
+            match tt {
+                TokenTree::Ident(id) => {
+                    let next_joins = matches!(tokens.get(i + 1), Some(TokenTree::Punct(p)) if p.as_char() == ':');
+                    if !prev_joins && !next_joins {
+                        let name = id.to_string();
+                        any = true;
+                        ok &= name == "params" || name == "rc" || param_only.contains(&name);
+                    }
+                    prev_joins = false;
+                }
+                TokenTree::Punct(p) => prev_joins = p.as_char() == '.' || p.as_char() == ':',
+                TokenTree::Group(g) => {
+                    let inner: Vec<TokenTree> = g.stream().into_iter().collect();
+                    if inner.iter().any(|t| matches!(t, TokenTree::Ident(_))) {
+                        any = true;
+                        ok &= reads_params_only(&inner, param_only);
+                    }
+                    prev_joins = false;
+                }
+                TokenTree::Literal(_) => prev_joins = false,
+            }
+        }
+        any && ok
+    }
+
+    /// The operand after a `/` at `tokens[i]`: a group, or a path or field
+    /// access with an optional call.
+    fn operand(tokens: &[TokenTree], i: usize) -> Vec<TokenTree> {
+        let mut out = Vec::new();
+        let mut j = i + 1;
+        while let Some(tt) = tokens.get(j) {
+            match tt {
+                TokenTree::Group(g)
+                    if out.is_empty() || g.delimiter() == Delimiter::Parenthesis =>
+                {
+                    out.push(tt.clone());
+                    if g.delimiter() == Delimiter::Parenthesis {
+                        break;
+                    }
+                }
+                TokenTree::Ident(_) | TokenTree::Literal(_) => out.push(tt.clone()),
+                TokenTree::Punct(p) if p.as_char() == '.' || p.as_char() == ':' => {
+                    out.push(tt.clone())
+                }
+                _ => break,
+            }
+            j += 1;
+        }
+        out
+    }
+
+    /// Every division in `tokens` (recursively) whose divisor is a value of
+    /// the parameters alone, as text.
+    fn param_divisions(
+        tokens: &[TokenTree],
+        param_only: &HashSet<String>,
+        found: &mut Vec<String>,
+    ) {
+        for (i, tt) in tokens.iter().enumerate() {
+            match tt {
+                TokenTree::Punct(p) if p.as_char() == '/' => {
+                    let d = operand(tokens, i);
+                    if reads_params_only(&d, param_only) {
+                        found.push(d.into_iter().collect::<TokenStream>().to_string());
+                    }
+                }
+                TokenTree::Group(g) => {
+                    let inner: Vec<TokenTree> = g.stream().into_iter().collect();
+                    param_divisions(&inner, param_only, found);
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Every `fn …_at` of the generated module with its body.
+    fn functions(tokens: TokenStream, out: &mut Vec<(String, Vec<TokenTree>)>) {
+        let tts: Vec<TokenTree> = tokens.into_iter().collect();
+        for (i, tt) in tts.iter().enumerate() {
+            match tt {
+                TokenTree::Ident(id) if id == "fn" => {
+                    let Some(TokenTree::Ident(name)) = tts.get(i + 1) else {
+                        continue;
+                    };
+                    let name = name.to_string();
+                    if !name.ends_with("_at") {
+                        continue;
+                    }
+                    let body = tts[i..].iter().find_map(|t| match t {
+                        TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
+                            Some(g.stream())
+                        }
+                        _ => None,
+                    });
+                    out.push((name, body.expect("a body").into_iter().collect()));
+                }
+                TokenTree::Group(g) => functions(g.stream(), out),
+                _ => {}
+            }
+        }
+    }
+
+    /// The divisions of `body` (a function body's statements) by values of
+    /// the parameters alone, following its `let`s.
+    fn divisions_by_parameters(body: &[TokenTree]) -> Vec<String> {
+        let mut param_only = HashSet::new();
+        for stmt in body.split(|t| matches!(t, TokenTree::Punct(p) if p.as_char() == ';')) {
+            if let [
+                TokenTree::Ident(l),
+                TokenTree::Ident(v),
+                TokenTree::Punct(eq),
+                rest @ ..,
+            ] = stmt
+                && l == "let"
+                && eq.as_char() == '='
+                && reads_params_only(rest, &param_only)
+            {
+                param_only.insert(v.to_string());
+            }
+        }
+        let mut found = Vec::new();
+        param_divisions(body, &param_only, &mut found);
+        found
+    }
+
+    /// Issue 11, item 2: no generated function divides by a value of the
+    /// parameters alone (those are the model's `Reciprocals`, computed once
+    /// per parameter change), in any shipped model. The control: the same
+    /// check finds the divisions in the right-hand side emitted without the
+    /// cache, so it can fail.
+    #[test]
+    fn generated_functions_divide_by_no_parameter() {
+        for (name, src) in crate::test_models::ALL {
+            let c = crate::compile_str(src).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let mut fns = Vec::new();
+            functions(generate(&c, &CodegenOptions::default()), &mut fns);
+            assert_eq!(fns.len(), 6, "{name}: the six functions were found");
+            for (f, body) in &fns {
+                let found = divisions_by_parameters(body);
+                assert!(
+                    found.is_empty(),
+                    "{name}: {f} divides by parameters: {found:?}"
+                );
+            }
+            let eq = &c.equations;
+            let naming = ModelNaming {
+                eq,
+                runtime: &quote!(::orrery_runtime),
+            };
+            let rhs: Vec<Assignment> = eq
+                .derivatives
+                .iter()
+                .map(|&value| Assignment {
+                    target: quote!(dx[0]),
+                    value,
+                })
+                .collect();
+            let uncached = crate::symbolic::emit_block(&eq.graph, &rhs, &naming);
+            let control = divisions_by_parameters(&uncached.into_iter().collect::<Vec<_>>());
+            assert!(
+                control.iter().any(|d| d.contains("params . J_")),
+                "{name}: the check finds 1/J in the uncached rhs: {control:?}"
+            );
+        }
     }
 }

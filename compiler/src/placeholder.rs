@@ -71,6 +71,7 @@ pub const STAND_INS: &[&str] = &[
     "LISTING",
     "LU_PLAN",
     "Params",
+    "ParamsMut",
     "DESCRIPTION",
     "Outputs",
 ];

@@ -192,7 +192,8 @@ pub extern "C" fn orrery_fw_set_param(fw: *mut OrreryFw, index: u32, value: f64)
         if !param_bound(index as usize).admits(v) {
             return Err(ORRERY_FW_ERR_RANGE);
         }
-        let p = param_mut(h.drive.params_mut(), index as usize).ok_or(ORRERY_FW_ERR_INDEX)?;
+        let mut params = h.drive.params_mut();
+        let p = param_mut(&mut params, index as usize).ok_or(ORRERY_FW_ERR_INDEX)?;
         *p = v;
         Ok(())
     })())

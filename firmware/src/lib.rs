@@ -380,7 +380,7 @@ impl Drive {
         if self.params_changed {
             let d = &nine_speed::DESCRIPTION;
             for (i, p) in d.params.iter().enumerate() {
-                let value = self.model.params.get(ParamId(i as u32));
+                let value = self.model.params().get(ParamId(i as u32));
                 let bound = param_bound(i);
                 if !bound.admits(value) {
                     return Err(DriveError::Param {
@@ -416,14 +416,17 @@ impl Drive {
     /// The parameters (the declaration's values and the regularisation
     /// widths), to change them before or between steps; the next
     /// [`Drive::step`] checks them ([`DriveError::Param`]).
-    pub fn params_mut(&mut self) -> &mut nine_speed::Params {
+    ///
+    /// A guard: the model's reciprocals of parameters are recomputed when
+    /// it is dropped (once per change, not every period).
+    pub fn params_mut(&mut self) -> nine_speed::ParamsMut<'_> {
         self.params_changed = true;
-        &mut self.model.params
+        self.model.params_mut()
     }
 
     /// The parameters.
     pub fn params(&self) -> &nine_speed::Params {
-        &self.model.params
+        self.model.params()
     }
 
     /// Every named output at the current time and state.

@@ -200,16 +200,16 @@ fn a_parameter_outside_its_bound_is_refused_by_name_before_the_step() {
     let (i, name) = input_inertia();
     let mut drive = Drive::new(take_off_state()).expect("valid options");
     drive.set_commands(take_off_commands(0.0));
-    let j = *param_mut(drive.params_mut(), i).expect("index in range");
+    let j = *param_mut(&mut drive.params_mut(), i).expect("index in range");
     for bad in [0.0, -j, f64::NAN] {
-        *param_mut(drive.params_mut(), i).unwrap() = bad;
+        *param_mut(&mut drive.params_mut(), i).unwrap() = bad;
         match drive.step() {
             Err(DriveError::Param { param, .. }) => assert_eq!(param, name),
             other => panic!("{name} = {bad}: expected a refused parameter, got {other:?}"),
         }
         assert_eq!(drive.time(), 0.0);
     }
-    *param_mut(drive.params_mut(), i).unwrap() = 2.0 * j;
+    *param_mut(&mut drive.params_mut(), i).unwrap() = 2.0 * j;
     drive.step().expect("a positive inertia is fine");
 }
 
@@ -220,7 +220,7 @@ fn the_c_parameter_order_is_the_descriptions() {
     let mut drive = Drive::new(take_off_state()).unwrap();
     for (i, p) in d.params.iter().enumerate() {
         assert_eq!(PARAMS_CNAMES[i].to_str().unwrap(), p.name);
-        let v = *param_mut(drive.params_mut(), i).unwrap();
+        let v = *param_mut(&mut drive.params_mut(), i).unwrap();
         assert_eq!(
             v,
             drive.params().get(orrery_runtime::model::ParamId(i as u32))

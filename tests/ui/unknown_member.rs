@@ -39,12 +39,12 @@ mod simulation {
 }
 
 fn params_of(model: &UnknownMember<[f64; unknown_member::M]>) -> &Params {
-    &model.params
+    model.params()
 }
 
 fn main() {
     let mut model = simulation::model();
-    model.params = simulation::defaults();
+    model.set_params(simulation::defaults());
     let x = [0.0; unknown_member::N];
     let mut dx = [0.0; unknown_member::N];
     model.rhs(0.0, &x, &mut dx);

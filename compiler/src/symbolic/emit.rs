@@ -12,12 +12,12 @@
 //!   re-statements of the runtime's `powi`), `powi(x, −1)` as `1.0 / x`,
 //!   other exponents through `math::powi`;
 //! * a denominator of parameters as a multiplication by its reciprocal,
-//!   `a * r_J_a4` with `let r_J_a4 = 1.0 / p.J_a4;` at the top of the block
-//!   if the block uses it more than once (else `a * (1.0 / p.J_a4)`): one
-//!   division per call instead of one per use. Recomputed at every call,
-//!   never cached across calls, because `Params` fields are public and
-//!   assigned directly: a cached reciprocal could go stale (see
-//!   [`plan`](super::plan));
+//!   `a * r_J_a4`. With a [`ReciprocalCache`] ([`emit_locals_cached`], what
+//!   the code generator uses) the reciprocal is a field of a struct the
+//!   caller computes once per parameter change (`a * rc.r_J_a4`); without
+//!   one it is `let r_J_a4 = 1.0 / p.J_a4;` at the top of the block if the
+//!   block uses it more than once (else `a * (1.0 / p.J_a4)`). Either way
+//!   the value is the same `1.0 / …` (see [`plan`](super::plan));
 //! * a node whose negation is evaluated too as a temporary, the negation as
 //!   `-t3` (or `acc - t3` in a sum) instead of the product again.
 //!
@@ -77,6 +77,31 @@ pub fn emit_locals(
     assignments: &[Assignment],
     naming: &dyn Naming,
 ) -> TokenStream {
+    locals_block(g, locals, assignments, naming, None)
+}
+
+/// Like [`emit_locals`], with every reciprocal of parameters read from
+/// `cache` (registered there on first use) instead of computed in the
+/// block: the block performs no division by parameters at all, and the
+/// caller computes the cache's fields once per parameter change
+/// ([`ReciprocalCache::definitions`]).
+pub fn emit_locals_cached(
+    g: &ExprGraph,
+    locals: &[(Ident, Expr)],
+    assignments: &[Assignment],
+    naming: &dyn Naming,
+    cache: &mut ReciprocalCache,
+) -> TokenStream {
+    locals_block(g, locals, assignments, naming, Some(cache))
+}
+
+fn locals_block(
+    g: &ExprGraph,
+    locals: &[(Ident, Expr)],
+    assignments: &[Assignment],
+    naming: &dyn Naming,
+    cache: Option<&mut ReciprocalCache>,
+) -> TokenStream {
     let roots: Vec<Expr> = locals
         .iter()
         .map(|(_, e)| *e)
@@ -102,14 +127,15 @@ pub fn emit_locals(
     }
     let mut em = Emitter::new(g, naming, prefix);
     em.taken = taken;
+    em.cache = cache;
     em.negations = plan::negations(g, &[], &roots);
     em.count_uses(&roots);
     // Reciprocals used more than once, at the top (they read parameters
-    // only), in a fixed order.
+    // only), in a fixed order; none with a cache, which holds them all.
     let mut shared: Vec<Den> = em
         .recip_uses
         .iter()
-        .filter(|&(_, &n)| n >= 2)
+        .filter(|&(_, &n)| n >= 2 && em.cache.is_none())
         .map(|(d, _)| d.clone())
         .collect();
     shared.sort_unstable();
@@ -204,6 +230,8 @@ struct Emitter<'a> {
     taken: HashSet<String>,
     /// Reciprocals named by number so far.
     unnamed_recips: usize,
+    /// Where reciprocals of parameters are read from, if not computed here.
+    cache: Option<&'a mut ReciprocalCache>,
     stmts: TokenStream,
     next: usize,
     prefix: String,
@@ -222,6 +250,7 @@ impl<'a> Emitter<'a> {
             recip_names: HashMap::new(),
             taken: HashSet::new(),
             unnamed_recips: 0,
+            cache: None,
             stmts: TokenStream::new(),
             next: 0,
             prefix,
@@ -240,12 +269,16 @@ impl<'a> Emitter<'a> {
     /// a node `1/J`) counts for the reciprocal; a negation refers to its
     /// positive counterpart only.
     fn count_uses(&mut self, roots: &[Expr]) {
+        self.count_uses_with(roots, Vec::new());
+    }
+
+    /// [`Emitter::count_uses`] with reciprocals `dens` as further roots.
+    fn count_uses_with(&mut self, roots: &[Expr], mut dens: Vec<Den>) {
         let g = self.g;
         let mut done: HashSet<Expr> = HashSet::new();
         let mut stack: Vec<Expr> = Vec::new();
         let weight = |k: u32| if k == 2 || k == 3 { k } else { 1 };
         let mut refs: Vec<(Expr, u32)> = Vec::new();
-        let mut dens: Vec<Den> = Vec::new();
         for &r in roots {
             match plan::as_reciprocal(g, r) {
                 Some(den) => dens.push(den),
@@ -260,7 +293,8 @@ impl<'a> Emitter<'a> {
             for den in dens.drain(..) {
                 let n = self.recip_uses.entry(den.clone()).or_default();
                 *n += 1;
-                if *n == 1 {
+                // A cached reciprocal's bases are evaluated by the cache.
+                if *n == 1 && self.cache.is_none() {
                     for &(b, k) in &den {
                         *self.uses.entry(b).or_default() += weight(k);
                         stack.push(b);
@@ -313,6 +347,9 @@ impl<'a> Emitter<'a> {
         if let Some(name) = self.recip_names.get(den) {
             return (name.clone(), Prec::Atom);
         }
+        if let Some(cache) = self.cache.as_deref_mut() {
+            return (cache.slot(self.g, self.naming, den), Prec::Atom);
+        }
         let d = wrap(self.denominator(den), Prec::Unary);
         (quote! { 1.0 / #d }, Prec::Product)
     }
@@ -324,31 +361,11 @@ impl<'a> Emitter<'a> {
     fn bind_reciprocal(&mut self, den: &Den) {
         // Emitting the value first binds the temporaries of its bases.
         let value = self.reciprocal(den).0;
-        let parts: Option<Vec<String>> = den
-            .iter()
-            .map(|&(b, k)| {
-                let text = match self.g.as_symbol(b) {
-                    Some(s) => self.naming.symbol(s).to_string(),
-                    None => self.names.get(&b)?.to_string(),
-                };
-                let last = text.rsplit('.').next().unwrap_or(&text);
-                let mut part: String = last
-                    .chars()
-                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-                    .collect();
-                part = part
-                    .split('_')
-                    .filter(|w| !w.is_empty())
-                    .collect::<Vec<_>>()
-                    .join("_");
-                if k > 1 {
-                    part.push_str(&format!("_pow{k}"));
-                }
-                (!part.is_empty()).then_some(part)
-            })
-            .collect();
+        let parts = reciprocal_name(self.g, self.naming, den, |b| {
+            self.names.get(&b).map(|n| n.to_string())
+        });
         let mut name = match parts {
-            Some(p) => format!("r_{}", p.join("_")),
+            Some(name) => name,
             None => {
                 self.unnamed_recips += 1;
                 format!("r_{}", self.unnamed_recips - 1)
@@ -539,5 +556,155 @@ impl<'a> Emitter<'a> {
                 (quote! { #math::powi(#bt, #n) }, Prec::Atom)
             }
         }
+    }
+}
+
+/// `r_` and the names of a denominator's bases: parameters by their field
+/// (`r_J_a4`, `r_J_a1_J_b2`, `r_L_vehicle_pow2`), a compound base by the
+/// name `compound` gives it (`r_J_in_t0`); `None` if it gives none.
+fn reciprocal_name(
+    g: &ExprGraph,
+    naming: &dyn Naming,
+    den: &Den,
+    compound: impl Fn(Expr) -> Option<String>,
+) -> Option<String> {
+    let parts: Option<Vec<String>> = den
+        .iter()
+        .map(|&(b, k)| {
+            let text = match g.as_symbol(b) {
+                Some(s) => naming.symbol(s).to_string(),
+                None => compound(b)?,
+            };
+            let last = text.rsplit('.').next().unwrap_or(&text);
+            let mut part: String = last
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                .collect();
+            part = part
+                .split('_')
+                .filter(|w| !w.is_empty())
+                .collect::<Vec<_>>()
+                .join("_");
+            if k > 1 {
+                part.push_str(&format!("_pow{k}"));
+            }
+            (!part.is_empty()).then_some(part)
+        })
+        .collect();
+    parts.map(|p| format!("r_{}", p.join("_")))
+}
+
+/// The reciprocals of parameters that blocks emitted with
+/// [`emit_locals_cached`] read, one field each: `1/(J₁·J₂)` as `rc.r_J1_J2`
+/// (a field named after the parameters of the denominator, or numbered,
+/// `r_3`, when a base is compound).
+///
+/// Why a cache: a reciprocal depends on parameters only, so it changes
+/// only when they do (issue 11, item 2). Blocks that share the cache agree
+/// on every field, and [`ReciprocalCache::definitions`] computes each as
+/// the same `1.0 / …` the uncached emitter writes, so a field has the bits
+/// of the reciprocal computed in place.
+#[derive(Debug)]
+pub struct ReciprocalCache {
+    /// The struct the fields are read from (`rc`).
+    place: TokenStream,
+    /// Denominator and field, in order of first use.
+    slots: Vec<(Den, Ident)>,
+    index: HashMap<Den, usize>,
+    taken: HashSet<String>,
+    /// Fields named by number so far.
+    unnamed: usize,
+}
+
+impl ReciprocalCache {
+    /// An empty cache whose fields are read as `<place>.<field>`.
+    pub fn new(place: TokenStream) -> Self {
+        ReciprocalCache {
+            place,
+            slots: Vec::new(),
+            index: HashMap::new(),
+            taken: HashSet::new(),
+            unnamed: 0,
+        }
+    }
+
+    /// Number of fields.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Whether no block has used a reciprocal of parameters.
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
+    /// The fields with their values as text (`1/J_a4`, `1/(J_a1·J_b2)`,
+    /// `1/(k + 1)`), in order of first use; symbols are named by `name`.
+    pub fn fields(&self, g: &ExprGraph, name: &dyn Fn(Symbol) -> String) -> Vec<(Ident, String)> {
+        self.slots
+            .iter()
+            .map(|(den, field)| {
+                let atom = |b: Expr| g.as_symbol(b).is_some();
+                let text: Vec<String> = den
+                    .iter()
+                    .map(|&(b, k)| {
+                        let t = g.display(b, name);
+                        match (atom(b), k) {
+                            (_, 1) if den.len() == 1 => t,
+                            (true, 1) => t,
+                            (true, _) => format!("{t}^{k}"),
+                            (false, 1) => format!("({t})"),
+                            (false, _) => format!("({t})^{k}"),
+                        }
+                    })
+                    .collect();
+                let simple = den.len() == 1 && den[0].1 == 1 && atom(den[0].0);
+                let text = text.join("·");
+                let value = if simple {
+                    format!("1/{text}")
+                } else {
+                    format!("1/({text})")
+                };
+                (field.clone(), value)
+            })
+            .collect()
+    }
+
+    /// `let <field> = 1.0 / …;` for every field, in order, after the
+    /// temporaries their denominators share (CSE over all of them).
+    pub fn definitions(&self, g: &ExprGraph, naming: &dyn Naming) -> TokenStream {
+        let mut em = Emitter::new(g, naming, String::from("t"));
+        em.taken = self.taken.clone();
+        // Each denominator once, as the uncached emitter counts it.
+        em.count_uses_with(&[], self.slots.iter().map(|(d, _)| d.clone()).collect());
+        for (den, field) in &self.slots {
+            let value = em.reciprocal(den).0;
+            em.stmts.extend(quote! { let #field = #value; });
+        }
+        em.stmts
+    }
+
+    /// The place of `1 / den`, registering a field on first use.
+    fn slot(&mut self, g: &ExprGraph, naming: &dyn Naming, den: &Den) -> TokenStream {
+        let i = match self.index.get(den) {
+            Some(&i) => i,
+            None => {
+                let named = reciprocal_name(g, naming, den, |_| None);
+                let mut name = named.unwrap_or_else(|| {
+                    self.unnamed += 1;
+                    format!("r_{}", self.unnamed - 1)
+                });
+                while self.taken.contains(&name) {
+                    name.push('_');
+                }
+                self.taken.insert(name.clone());
+                self.slots.push((den.clone(), format_ident!("{name}")));
+                self.index.insert(den.clone(), self.slots.len() - 1);
+                self.slots.len() - 1
+            }
+        };
+        let place = &self.place;
+        let field = &self.slots[i].1;
+        quote! { #place.#field }
     }
 }

@@ -98,7 +98,9 @@ mod graph;
 mod plan;
 mod simplify;
 
-pub use emit::{Assignment, Naming, emit_block, emit_expr, emit_locals};
+pub use emit::{
+    Assignment, Naming, ReciprocalCache, emit_block, emit_expr, emit_locals, emit_locals_cached,
+};
 pub use eval::{Env, Layout, Tape};
 pub use graph::ExprGraph;
 

@@ -19,12 +19,16 @@
 //! the cost of one rounding: `a · (1/J)` may differ from `a / J` in the
 //! last bit.
 //!
-//! Why once per *call* and not once per parameter change: the generated
-//! `Params` has public fields that users assign directly (`p.L_vehicle =
-//! …`), and the interpreter's register file is written by `set_param`; a
-//! reciprocal cached beside them would go stale the moment a field is
-//! assigned without going through a setter, silently. Computed at the top
-//! of each call from the parameters as they are, it cannot.
+//! Where `r` lives. In generated code
+//! ([`emit_locals_cached`](super::emit_locals_cached)) every such `r` is a
+//! field of the model's `Reciprocals`, computed when the parameters change
+//! and read by every function, so no generated function divides by a
+//! parameter. The model's parameters are private for that reason: a public
+//! field assigned directly would leave the cache stale, silently (see
+//! [`codegen`](crate::codegen)). Without a cache
+//! ([`emit_locals`](super::emit_locals), and the interpreter, whose
+//! register file `set_param` writes) `r` is computed at the top of each
+//! call. The value is the same `1.0 / …` either way, so the bits are too.
 //!
 //! # Negations
 //!
