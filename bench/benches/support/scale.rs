@@ -90,6 +90,18 @@ fn factor_iteration_matrix(plan: &LuPlan<'_>, jac: &[f64], shift: f64, vals: &mu
 }
 
 /// Registers rhs, Jacobian, LU and step of one model.
+/// A group of the scale table's short evaluations: 0.3 s warm-up, 1 s of
+/// samples (one model per id, so the table's ratios come from one run).
+fn quick_group<'c>(
+    c: &'c mut Criterion,
+    name: &str,
+) -> criterion::BenchmarkGroup<'c, criterion::measurement::WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    g
+}
+
 fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) {
     let x = realistic_state(&mut sys);
     let t = T_STATE;
@@ -115,9 +127,7 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
         factor_iteration_matrix(&plan, &jac_flat, shift, &mut vals),
         "{id}: non-zero static pivots"
     );
-    let mut g = c.benchmark_group("scale_rhs");
-    g.warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(1));
+    let mut g = quick_group(c, "scale_rhs");
     g.bench_function(id, |b| {
         let mut dx = [0.0; N];
         b.iter(|| {
@@ -126,9 +136,7 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
         })
     });
     g.finish();
-    let mut g = c.benchmark_group("scale_jacobian");
-    g.warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(1));
+    let mut g = quick_group(c, "scale_jacobian");
     g.bench_function(id, |b| {
         let mut j = [[0.0; N]; N];
         b.iter(|| {
@@ -137,9 +145,7 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
         })
     });
     g.finish();
-    let mut g = c.benchmark_group("scale_lu");
-    g.warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(1));
+    let mut g = quick_group(c, "scale_lu");
     g.bench_function(id, |b| {
         b.iter(|| {
             let mut m = black_box(a);
@@ -149,9 +155,7 @@ fn micro<S: System<N>, const N: usize>(c: &mut Criterion, id: &str, mut sys: S) 
         })
     });
     g.finish();
-    let mut g = c.benchmark_group("scale_lu_sparse");
-    g.warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_secs(1));
+    let mut g = quick_group(c, "scale_lu_sparse");
     g.bench_function(id, |b| {
         b.iter(|| {
             let ok =

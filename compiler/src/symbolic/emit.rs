@@ -628,16 +628,6 @@ impl ReciprocalCache {
         }
     }
 
-    /// Number of fields.
-    pub fn len(&self) -> usize {
-        self.slots.len()
-    }
-
-    /// Whether no block has used a reciprocal of parameters.
-    pub fn is_empty(&self) -> bool {
-        self.slots.is_empty()
-    }
-
     /// The fields with their values as text (`1/J_a4`, `1/(J_a1·J_b2)`,
     /// `1/(k + 1)`), in order of first use; symbols are named by `name`.
     pub fn fields(&self, g: &ExprGraph, name: &dyn Fn(Symbol) -> String) -> Vec<(Ident, String)> {
